@@ -1,0 +1,236 @@
+# boothscan — plain GNU Makefile.
+#
+#   make            build everything (libraries, boothscan, boothscand, tests)
+#   make deps       install the Debian packages the build and tests need (idempotent)
+#   make test       deps + build + run every test suite (the README's test command)
+#   make demo       deps + build + run the main job on the bundled default
+#   make bench      build and run the benchmarks (figures printed, nothing asserted)
+#   make install    install into $(DESTDIR)$(PREFIX)
+#
+# Variables: V=1 (show commands), CROSS_COMPILE=aarch64-linux-gnu- (arm64),
+# BUILD=dir (object tree, default build/ or build/arm64/), PREFIX, DESTDIR,
+# SANITIZE=address,undefined.
+
+SHELL := /bin/bash
+.DEFAULT_GOAL := all
+
+CROSS_COMPILE ?=
+# `CXX ?=` would do nothing: make predefines CXX. Honour the prefix only when
+# the user did not pick a compiler.
+ifeq ($(origin CXX),default)
+CXX := $(CROSS_COMPILE)g++
+endif
+ifeq ($(origin AR),default)
+AR := $(CROSS_COMPILE)ar
+endif
+PKG_CONFIG ?= pkg-config
+
+ifneq ($(CROSS_COMPILE),)
+BUILD ?= build/arm64
+# No cross pkg-config exists on Debian 12; point the host one at the target's .pc files.
+export PKG_CONFIG_LIBDIR ?= /usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig
+MULTIARCH := aarch64-linux-gnu
+else
+BUILD ?= build
+MULTIARCH := $(shell $(CXX) -print-multiarch 2>/dev/null)
+endif
+
+PREFIX ?= /usr/local
+DESTDIR ?=
+SANITIZE ?=
+
+ifeq ($(V),1)
+Q :=
+else
+Q := @
+endif
+
+VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
+
+# Goals that must work before any library is installed.
+NO_LIB_GOALS := deps deps-arm64 test demo clean help
+NEED_LIBS := $(if $(MAKECMDGOALS),$(filter-out $(NO_LIB_GOALS),$(MAKECMDGOALS)),all)
+
+# ---------------------------------------------------------------- libraries
+# pkg_flags(module, debian-package): cflags+libs, or stop naming the package.
+define pkg_check
+$(if $(shell $(PKG_CONFIG) --exists $(1) && echo yes),,$(error pkg-config module '$(1)' not found: install the Debian package '$(2)' (or run 'make deps')))
+endef
+pkg_cflags = $(shell $(PKG_CONFIG) --cflags $(1))
+pkg_libs = $(shell $(PKG_CONFIG) --libs $(1))
+
+CORE_PKGS := eigen3 openmesh libpng libturbojpeg nlohmann_json
+CONFIG_PKGS := tomlplusplus
+HAL_PKGS := libgpiod
+DAEMON_PKGS := libsystemd
+TEST_PKGS := gtest gmock
+
+ifneq ($(NEED_LIBS),)
+$(call pkg_check,eigen3,libeigen3-dev)
+$(call pkg_check,openmesh,libopenmesh-dev)
+$(call pkg_check,libpng,libpng-dev)
+$(call pkg_check,libturbojpeg,libturbojpeg0-dev)
+$(call pkg_check,nlohmann_json,nlohmann-json3-dev)
+$(call pkg_check,tomlplusplus,libtomlplusplus-dev)
+$(call pkg_check,libgpiod,libgpiod-dev)
+$(call pkg_check,libsystemd,libsystemd-dev)
+$(call pkg_check,gtest,libgtest-dev)
+$(call pkg_check,gmock,libgmock-dev)
+$(if $(wildcard /usr/include/opencv4/opencv2/video.hpp),,$(error OpenCV headers not found: install libopencv-core-dev libopencv-imgproc-dev libopencv-video-dev (or run 'make deps')))
+endif
+
+# OpenCV is the one library not taken from pkg-config: opencv4.pc lives in
+# libopencv-dev, which pulls ~250 packages (GDAL, VTK, ...) and has no arm64
+# build that installs beside the host's. We use three modules only, from their
+# own -dev packages; -isystem keeps their C++23 deprecation warnings out of ours.
+OPENCV_CFLAGS := -isystem /usr/include/opencv4
+OPENCV_LIBS := -lopencv_video -lopencv_imgproc -lopencv_core
+
+# OpenMesh's arm64 runtime package has no .so link; name the file.
+ifneq ($(CROSS_COMPILE),)
+OPENMESH_LIBS := /usr/lib/$(MULTIARCH)/libOpenMeshCore.so.9.0
+else
+OPENMESH_LIBS := -lOpenMeshCore
+endif
+
+# libcamera is optional: built in when pkg-config finds it.
+HAVE_LIBCAMERA := $(shell $(PKG_CONFIG) --exists libcamera && echo 1)
+
+# ---------------------------------------------------------------- flags
+CXXSTD := -std=c++2b
+OPT ?= -O2 -g
+WARN := -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wno-missing-field-initializers
+CPPFLAGS_ALL := -I. $(OPENCV_CFLAGS) \
+  $(filter-out -I/usr/include/opencv4,$(call pkg_cflags,$(CORE_PKGS) $(CONFIG_PKGS) $(HAL_PKGS) $(DAEMON_PKGS))) \
+  -DBOOTHSCAN_VERSION=\"$(VERSION)\" $(if $(HAVE_LIBCAMERA),-DBOOTHSCAN_HAVE_LIBCAMERA=1)
+ifneq ($(SANITIZE),)
+SAN_FLAGS := -fsanitize=$(SANITIZE) -fno-omit-frame-pointer
+endif
+CXXFLAGS_ALL := $(CXXSTD) $(OPT) $(WARN) -MMD -MP -fPIC $(SAN_FLAGS) $(CXXFLAGS)
+LDFLAGS_ALL := $(SAN_FLAGS) $(LDFLAGS)
+
+CORE_LIBS := $(OPENCV_LIBS) $(OPENMESH_LIBS) $(call pkg_libs,libpng libturbojpeg)
+CONFIG_LIBS := $(call pkg_libs,tomlplusplus)
+HAL_LIBS := $(call pkg_libs,libgpiod) $(if $(HAVE_LIBCAMERA),$(call pkg_libs,libcamera))
+DAEMON_LIBS := $(call pkg_libs,libsystemd)
+GTEST_LIBS := $(call pkg_libs,gtest_main gmock) -lpthread
+
+# ---------------------------------------------------------------- sources
+CORE_SRC := $(wildcard core/*.cpp)
+CONFIG_SRC := $(wildcard config/*.cpp)
+HAL_SRC := $(filter-out $(if $(HAVE_LIBCAMERA),,hal/libcamera_%.cpp),$(wildcard hal/*.cpp))
+SYNTH_SRC := $(wildcard tools/synth/*.cpp)
+CLI_SRC := $(wildcard tools/*.cpp)
+DAEMON_SRC := $(filter-out daemon/main.cpp,$(wildcard daemon/*.cpp))
+DAEMON_MAIN := $(wildcard daemon/main.cpp)
+UNIT_SRC := $(wildcard tests/unit/*_test.cpp)
+INTEG_SRC := $(wildcard tests/integration/*_test.cpp)
+TEST_SUPPORT_SRC := $(wildcard tests/support/*.cpp)
+ORACLE_SRC := $(wildcard tests/oracle/*_test.cpp)
+BENCH_SRC := $(wildcard tests/bench/*_bench.cpp)
+
+obj = $(patsubst %.cpp,$(BUILD)/obj/%.o,$(1))
+
+LIB_CORE := $(BUILD)/lib/libboothscan_core.a
+LIB_CONFIG := $(BUILD)/lib/libboothscan_config.a
+LIB_HAL := $(BUILD)/lib/libboothscan_hal.a
+LIB_SYNTH := $(BUILD)/lib/libboothscan_synth.a
+LIB_DAEMON := $(BUILD)/lib/libboothscan_daemon.a
+BIN_CLI := $(BUILD)/bin/boothscan
+BIN_DAEMON := $(if $(DAEMON_MAIN),$(BUILD)/bin/boothscand)
+TEST_UNIT := $(if $(UNIT_SRC),$(BUILD)/tests/unit_tests)
+TEST_INTEG := $(if $(INTEG_SRC),$(BUILD)/tests/integration_tests)
+TEST_ORACLE := $(patsubst tests/oracle/%.cpp,$(BUILD)/tests/%,$(ORACLE_SRC))
+BENCHES := $(patsubst tests/bench/%.cpp,$(BUILD)/bench/%,$(BENCH_SRC))
+
+ALL_LIBS := $(LIB_DAEMON) $(LIB_HAL) $(LIB_SYNTH) $(LIB_CONFIG) $(LIB_CORE)
+LINK_LIBS := $(DAEMON_LIBS) $(HAL_LIBS) $(CONFIG_LIBS) $(CORE_LIBS) -lpthread
+
+.PHONY: all deps deps-arm64 test demo bench clean help install check-tests
+all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_ORACLE) $(BENCHES)
+
+$(BUILD)/obj/%.o: %.cpp
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  CXX     $<")
+	$(Q)$(CXX) $(CPPFLAGS_ALL) $(CXXFLAGS_ALL) -c $< -o $@
+
+# An empty archive is valid, so a module with no sources yet still links.
+$(BUILD)/lib/%.a:
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  AR      $@")
+	$(Q)rm -f $@ && $(AR) rcs $@ $^
+
+$(LIB_CORE): $(call obj,$(CORE_SRC))
+$(LIB_CONFIG): $(call obj,$(CONFIG_SRC))
+$(LIB_HAL): $(call obj,$(HAL_SRC))
+$(LIB_SYNTH): $(call obj,$(SYNTH_SRC))
+$(LIB_DAEMON): $(call obj,$(DAEMON_SRC))
+
+$(BIN_CLI): $(call obj,$(CLI_SRC)) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(CLI_SRC)) $(ALL_LIBS) $(LINK_LIBS)
+
+$(BUILD)/bin/boothscand: $(call obj,$(DAEMON_MAIN)) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(DAEMON_MAIN)) $(ALL_LIBS) $(LINK_LIBS)
+
+$(BUILD)/tests/unit_tests: $(call obj,$(UNIT_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(UNIT_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS) $(LINK_LIBS) $(GTEST_LIBS)
+
+$(BUILD)/tests/integration_tests: $(call obj,$(INTEG_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(INTEG_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS) $(LINK_LIBS) $(GTEST_LIBS)
+
+# The CGAL oracle: CGAL is a test-only dependency (never in the product).
+$(BUILD)/obj/tests/oracle/%.o: OPT := -O1
+$(BUILD)/tests/%_test: $(BUILD)/obj/tests/oracle/%_test.o $(ALL_LIBS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $< $(ALL_LIBS) $(LINK_LIBS) $(GTEST_LIBS) -lgmp -lmpfr
+
+$(BUILD)/bench/%_bench: $(BUILD)/obj/tests/bench/%_bench.o $(call obj,$(TEST_SUPPORT_SRC)) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $< $(call obj,$(TEST_SUPPORT_SRC)) $(ALL_LIBS) $(LINK_LIBS) -lpthread
+
+# ---------------------------------------------------------------- goals
+# Debian packages: build, runtime tools used by tests, and test oracles.
+DEB_BUILD := g++ make pkg-config libopencv-core-dev libopencv-imgproc-dev libopencv-video-dev \
+  libopenmesh-dev libeigen3-dev libpng-dev libturbojpeg0-dev nlohmann-json3-dev \
+  libtomlplusplus-dev libgpiod-dev libsystemd-dev libcamera-dev libv4l-dev
+DEB_TEST := libgtest-dev libgmock-dev libbenchmark-dev libcgal-dev libgmp-dev libmpfr-dev \
+  libtinyobjloader-dev assimp-utils
+DEB_ALL := $(DEB_BUILD) $(DEB_TEST)
+
+deps:
+	@tools/install_deps.sh $(DEB_ALL)
+
+test: deps
+	@$(MAKE) --no-print-directory check-tests
+
+check-tests: all
+	@tests/run_suites.sh $(TEST_UNIT) $(TEST_INTEG) $(TEST_ORACLE)
+
+demo: deps
+	@$(MAKE) --no-print-directory $(BIN_CLI)
+	@tools/demo.sh $(BUILD)
+
+bench: $(BENCHES)
+	@for b in $(BENCHES); do echo "== $$b"; $$b || exit 1; done
+
+install: all
+	install -d $(DESTDIR)$(PREFIX)/bin
+	install -m 0755 $(BIN_CLI) $(BIN_DAEMON) $(DESTDIR)$(PREFIX)/bin/
+
+clean:
+	rm -rf build
+
+help:
+	@sed -n '2,14p' Makefile | sed 's/^# \{0,1\}//'
+
+-include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Runs each GoogleTest binary given, then prints one closing line over all of
+# them: "tests: N passed, N failed, N skipped". Exits non-zero if any failed.
+set -uo pipefail
+passed=0 failed=0 skipped=0 broken=0
+for bin in "$@"; do
+  [ -x "$bin" ] || { echo "run_suites: $bin: not built" >&2; broken=1; continue; }
+  echo "== $bin"
+  log=$(mktemp)
+  "$bin" --gtest_color=no 2>&1 | tee "$log"
+  rc=${PIPESTATUS[0]}
+  p=$(sed -n 's/^\[  PASSED  \] \([0-9]*\) test.*/\1/p' "$log" | tail -1)
+  f=$(sed -n 's/^\[  FAILED  \] \([0-9]*\) test.*, listed below:/\1/p' "$log" | tail -1)
+  s=$(sed -n 's/^\[  SKIPPED \] \([0-9]*\) test.*, listed below:/\1/p' "$log" | tail -1)
+  passed=$((passed + ${p:-0})); failed=$((failed + ${f:-0})); skipped=$((skipped + ${s:-0}))
+  # A crash or an abort leaves no summary: count the binary as a failure.
+  if [ "$rc" -ne 0 ] && [ -z "$f" ]; then failed=$((failed + 1)); echo "run_suites: $bin exited $rc" >&2; fi
+  rm -f "$log"
+done
+echo
+echo "tests: $passed passed, $failed failed, $skipped skipped"
+[ "$failed" -eq 0 ] && [ "$broken" -eq 0 ]
