@@ -1,0 +1,178 @@
+#include "core/depth_filter.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <string>
+
+namespace boothscan::core {
+namespace {
+
+constexpr int kMaxClosePx = 15;
+
+// Fills `kernel` (top-left k x k) with a disc of diameter k.
+void make_disc(cv::Mat& kernel, int k) {
+  const double r = k / 2.0;
+  for (int y = 0; y < k; ++y) {
+    auto* row = kernel.ptr<std::uint8_t>(y);
+    for (int x = 0; x < k; ++x) {
+      const double dx = x + 0.5 - r, dy = y + 0.5 - r;
+      row[x] = (dx * dx + dy * dy <= r * r + 0.25) ? 1 : 0;
+    }
+  }
+}
+
+// Marks in `outside` every zero pixel of `valid` 4-connected to the border
+// through zero pixels: such pixels belong to the background or to a notch of
+// the outline, never to a hole, so the closing must not fill them.
+void mark_outside(const cv::Mat& valid, cv::Mat& outside, std::vector<std::int32_t>& stack) {
+  const int w = valid.cols, h = valid.rows;
+  outside.setTo(0);
+  stack.clear();
+  auto push = [&](int x, int y) {
+    if (valid.at<std::uint8_t>(y, x) == 0 && outside.at<std::uint8_t>(y, x) == 0) {
+      outside.at<std::uint8_t>(y, x) = 1;
+      stack.push_back(y * w + x);  // capacity w*h: each pixel is pushed at most once
+    }
+  };
+  for (int x = 0; x < w; ++x) {
+    push(x, 0);
+    push(x, h - 1);
+  }
+  for (int y = 0; y < h; ++y) {
+    push(0, y);
+    push(w - 1, y);
+  }
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    const int x = i % w, y = i / w;
+    if (x > 0) push(x - 1, y);
+    if (x + 1 < w) push(x + 1, y);
+    if (y > 0) push(x, y - 1);
+    if (y + 1 < h) push(x, y + 1);
+  }
+}
+
+}  // namespace
+
+DepthFilter::DepthFilter(const Limits& limits)
+    : max_width_(limits.max_width), max_height_(limits.max_height) {
+  gated_.create(max_height_, max_width_, CV_16UC1);
+  median_.create(max_height_, max_width_, CV_16UC1);
+  valid_.create(max_height_, max_width_, CV_8UC1);
+  closed_.create(max_height_, max_width_, CV_8UC1);
+  outside_.create(max_height_, max_width_, CV_8UC1);
+  kernel_.create(kMaxClosePx, kMaxClosePx, CV_8UC1);
+  stack_.reserve(static_cast<std::size_t>(max_width_) * static_cast<std::size_t>(max_height_));
+}
+
+Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const DepthFilterParams& p,
+                                          GreyView bad_pixels) {
+  if (in.empty()) return fail(Errc::InvalidInput, "filter: empty depth image");
+  if (in.width > max_width_ || in.height > max_height_)
+    return fail(Errc::LimitExceeded, "filter: depth " + std::to_string(in.width) + "x" +
+                                         std::to_string(in.height) + " exceeds " +
+                                         std::to_string(max_width_) + "x" + std::to_string(max_height_) +
+                                         " (core.limits.max_width/max_height)");
+  if (out.width != in.width || out.height != in.height || out.data == nullptr)
+    return fail(Errc::InvalidInput, "filter: output size differs from input");
+  if (!bad_pixels.empty() && (bad_pixels.width != in.width || bad_pixels.height != in.height))
+    return fail(Errc::InvalidInput, "filter: bad-pixel mask size differs from depth");
+  if (p.near_mm < 0 || p.far_mm <= p.near_mm || p.far_mm > 65535)
+    return fail(Errc::InvalidInput, "filter: need 0 <= near_mm < far_mm <= 65535 (core.filter)");
+  if (p.median_px != 1 && p.median_px != 3 && p.median_px != 5)
+    return fail(Errc::InvalidInput, "filter: median_px must be 1, 3 or 5");
+  if (p.close_px < 1 || p.close_px > kMaxClosePx || p.close_px % 2 == 0)
+    return fail(Errc::InvalidInput, "filter: close_px must be odd in 1..15");
+
+  try {
+    const int w = in.width, h = in.height;
+    const cv::Rect roi(0, 0, w, h);
+    cv::Mat gated = gated_(roi), median = median_(roi), valid = valid_(roi), closed = closed_(roi),
+            outside = outside_(roi);
+    DepthFilterStats stats;
+
+    for (int y = 0; y < h; ++y) {
+      const std::uint16_t* src = in.row(y);
+      const std::uint8_t* bad = bad_pixels.empty() ? nullptr : bad_pixels.row(y);
+      auto* dst = gated.ptr<std::uint16_t>(y);
+      for (int x = 0; x < w; ++x) {
+        const int d = src[x];
+        std::uint16_t v = src[x];
+        if (d != 0 && (d < p.near_mm || d > p.far_mm)) {
+          v = 0;
+          ++stats.gated_px;
+        } else if (d != 0 && bad && bad[x]) {
+          v = 0;
+          ++stats.bad_px;
+        }
+        dst[x] = v;
+      }
+    }
+
+    if (p.median_px > 1)
+      cv::medianBlur(gated, median, p.median_px);
+    else
+      gated.copyTo(median);
+
+    // The median may turn a 0 into a value at concave corners of the
+    // outline; filling is the closing's job, so it is held to the gated set.
+    for (int y = 0; y < h; ++y) {
+      const auto* g = gated.ptr<std::uint16_t>(y);
+      auto* m = median.ptr<std::uint16_t>(y);
+      auto* v = valid.ptr<std::uint8_t>(y);
+      for (int x = 0; x < w; ++x) {
+        if (g[x] == 0) m[x] = 0;
+        if (g[x] != 0 && m[x] == 0) ++stats.median_dropped_px;
+        v[x] = m[x] ? 255 : 0;
+      }
+    }
+
+    const int r = p.close_px / 2;
+    if (r > 0) {
+      make_disc(kernel_, p.close_px);
+      cv::morphologyEx(valid, closed, cv::MORPH_CLOSE, kernel_(cv::Rect(0, 0, p.close_px, p.close_px)),
+                       cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+      mark_outside(valid, outside, stack_);
+    }
+
+    for (int y = 0; y < h; ++y) {
+      const auto* m = median.ptr<std::uint16_t>(y);
+      const auto* c = closed.ptr<std::uint8_t>(y);
+      const auto* o = outside.ptr<std::uint8_t>(y);
+      std::uint16_t* dst = out.row(y);
+      for (int x = 0; x < w; ++x) {
+        if (m[x] != 0 || r == 0 || c[x] == 0 || o[x] != 0) {
+          dst[x] = m[x];
+          continue;
+        }
+        // A hole pixel: take the valid neighbours' mean when they agree.
+        int lo = 65535, hi = 0, n = 0;
+        long sum = 0;
+        for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
+          const auto* mr = median.ptr<std::uint16_t>(yy);
+          for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) {
+            const int d = mr[xx];
+            if (d == 0) continue;
+            lo = std::min(lo, d);
+            hi = std::max(hi, d);
+            sum += d;
+            ++n;
+          }
+        }
+        if (n > 0 && hi - lo <= p.fill_max_step_mm) {
+          dst[x] = static_cast<std::uint16_t>((sum + n / 2) / n);
+          ++stats.filled_px;
+        } else {
+          dst[x] = 0;
+        }
+      }
+    }
+    return stats;
+  } catch (const cv::Exception& e) {
+    return fail(Errc::Internal, std::string("filter: OpenCV: ") + e.what());
+  }
+}
+
+}  // namespace boothscan::core
