@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cstring>
 #include <string>
 
 namespace boothscan::core {
@@ -27,7 +28,8 @@ void make_disc(cv::Mat& kernel, int k) {
 // the outline, never to a hole, so the closing must not fill them.
 void mark_outside(const cv::Mat& valid, cv::Mat& outside, std::vector<std::int32_t>& stack) {
   const int w = valid.cols, h = valid.rows;
-  outside.setTo(0);
+  // Row by row: Mat::setTo converts its Scalar through a heap-allocated Mat.
+  for (int y = 0; y < h; ++y) std::memset(outside.ptr(y), 0, static_cast<std::size_t>(w));
   stack.clear();
   auto push = [&](int x, int y) {
     if (valid.at<std::uint8_t>(y, x) == 0 && outside.at<std::uint8_t>(y, x) == 0) {

@@ -243,6 +243,7 @@ TEST(Silhouette, NarrowGapsAndNecksStaySimple) {
     masks.push_back(m);
   }
   SilhouetteExtractor ex(limits(80, 80));
+  int repaired = 0;
   for (std::size_t i = 0; i < masks.size(); ++i) {
     for (double step : {2.0, 4.0}) {
       GreyImage g = mask_from(masks[i]);
@@ -252,8 +253,10 @@ TEST(Silhouette, NarrowGapsAndNecksStaySimple) {
       ASSERT_TRUE(stats) << stats.error().message;
       SCOPED_TRACE("mask " + std::to_string(i) + " step " + std::to_string(step));
       expect_clean(ex.polygons());
+      repaired += stats->removed_vertices;
     }
   }
+  EXPECT_GT(repaired, 0) << "these shapes are meant to need the simplicity repair";
 }
 
 TEST(Silhouette, DegenerateContoursAreDropped) {
@@ -389,12 +392,41 @@ TEST(ImageStages, WarmRunsAllocateNothingAndPrintTimesAt640x480) {
     n_kept = *kept;
     n_contour = c->points;
   }
+  // What the OpenCV calls alone allocate, warm, on the same data: the stages
+  // must allocate exactly that and nothing of their own.
+  cv::Mat depth16(h, w, CV_16UC1, filtered.data()), med(h, w, CV_16UC1), valid = depth16 > 0,
+      closed(h, w, CV_8UC1), kernel(15, 15, CV_8UC1, cv::Scalar(0));
+  for (int y = 0; y < 5; ++y)  // the filter's 5-px disc
+    for (int x = 0; x < 5; ++x)
+      kernel.at<std::uint8_t>(y, x) = (x - 2) * (x - 2) + (y - 2) * (y - 2) <= 6 ? 1 : 0;
+  cv::Mat cand = (depth16 > 0) & (depth16 <= sp.far_mm), labels(h, w, CV_32S), st, cen;
+  cv::Mat mk(h, w, CV_8UC1, mask.data());
+  std::vector<std::vector<cv::Point>> chains;
+  std::vector<cv::Vec4i> hier;
+  long base[3] = {};
+  for (int round = 0; round < 2; ++round) {
+    const long b0 = g_news.load();
+    cv::medianBlur(depth16, med, 5);
+    cv::morphologyEx(valid, closed, cv::MORPH_CLOSE, kernel(cv::Rect(0, 0, 5, 5)), cv::Point(-1, -1), 1,
+                     cv::BORDER_CONSTANT, cv::Scalar(0));
+    const long b1 = g_news.load();
+    cv::connectedComponentsWithStats(cand, labels, st, cen, 8, CV_32S);
+    const long b2 = g_news.load();
+    cv::findContours(mk, chains, hier, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
+    const long b3 = g_news.load();
+    base[0] = b1 - b0;
+    base[1] = b2 - b1;
+    base[2] = b3 - b2;
+  }
   const char* names[] = {"filter", "segment", "segment+floor", "sample", "silhouette", "sample_filter"};
+  const long opencv[] = {base[0], base[1], base[1], 0, base[2], 0};
   std::printf("image stages at %dx%d (person blob; %d samples, %d kept, %d contour points):\n", w, h, n_samples,
               n_kept, n_contour);
-  for (int i = 0; i < 6; ++i) std::printf("  %-14s %8.2f ms  %4ld operator new in a warm run\n", names[i], ms[i], news[i]);
-  EXPECT_EQ(news[3], 0) << "sample allocates";
-  EXPECT_EQ(news[5], 0) << "sample filter allocates";
+  for (int i = 0; i < 6; ++i)
+    std::printf("  %-14s %8.2f ms  operator new in a warm run: %3ld (its OpenCV calls alone: %ld)\n", names[i],
+                ms[i], news[i], opencv[i]);
+  for (int i = 0; i < 6; ++i)
+    EXPECT_EQ(news[i], opencv[i]) << names[i] << ": allocations beyond those of its OpenCV calls";
 }
 
 }  // namespace
