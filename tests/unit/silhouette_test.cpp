@@ -15,22 +15,10 @@
 #include "core/adaptive_sample.h"
 #include "core/depth_filter.h"
 #include "core/segment.h"
+#include "tests/support/alloc_counter.h"
 
-// Counts every global operator new in this test binary, so a warm run of the
-// image stages can be shown to allocate nothing (DESIGN.md §4).
-namespace {
-std::atomic<long> g_news{0};
-}
-void* operator new(std::size_t n) {
-  g_news.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+// Heap allocations are counted by tests/support/alloc_counter (linked into
+// every test binary), so a warm run can be shown to allocate nothing.
 
 namespace boothscan::core {
 namespace {
@@ -365,29 +353,29 @@ TEST(ImageStages, WarmRunsAllocateNothingAndPrintTimesAt640x480) {
   for (int round = 0; round < 3; ++round) {
     using clock = std::chrono::steady_clock;
     auto t0 = clock::now();
-    long a0 = g_news.load();
+    long a0 = boothscan::test::allocation_counts().total();
     ASSERT_TRUE(filter.run(raw.view(), filtered.view(), DepthFilterParams{}));
     auto t1 = clock::now();
-    long a1 = g_news.load();
+    long a1 = boothscan::test::allocation_counts().total();
     ASSERT_TRUE(segmenter.run(filtered.view(), {}, k, mask.view(), sp));
     auto t2 = clock::now();
-    long a2 = g_news.load();
+    long a2 = boothscan::test::allocation_counts().total();
     SegmentParams with_floor;
     ASSERT_TRUE(segmenter.run(filtered.view(), {}, k, mask.view(), with_floor));
     auto t3 = clock::now();
-    long a3 = g_news.load();
+    long a3 = boothscan::test::allocation_counts().total();
     auto s = sampler.run(filtered.view(), mask.view(), SampleParams{}, samples);
     ASSERT_TRUE(s) << s.error().message;
     auto t4 = clock::now();
-    long a4 = g_news.load();
+    long a4 = boothscan::test::allocation_counts().total();
     auto c = extractor.run(mask.view(), SilhouetteParams{});
     ASSERT_TRUE(c) << c.error().message;
     auto t5 = clock::now();
-    long a5 = g_news.load();
+    long a5 = boothscan::test::allocation_counts().total();
     auto kept = sample_filter.run(extractor.polygons(), std::span(samples.data(), static_cast<std::size_t>(s->samples)));
     ASSERT_TRUE(kept);
     auto t6 = clock::now();
-    long a6 = g_news.load();
+    long a6 = boothscan::test::allocation_counts().total();
     if (round == 0) continue;  // the first run may size OpenCV's internals
     const clock::time_point t[] = {t0, t1, t2, t3, t4, t5, t6};
     const long a[] = {a0, a1, a2, a3, a4, a5, a6};
@@ -412,15 +400,15 @@ TEST(ImageStages, WarmRunsAllocateNothingAndPrintTimesAt640x480) {
   std::vector<cv::Vec4i> hier;
   long base[3] = {};
   for (int round = 0; round < 2; ++round) {
-    const long b0 = g_news.load();
+    const long b0 = boothscan::test::allocation_counts().total();
     cv::medianBlur(depth16, med, 5);
     cv::morphologyEx(valid, closed, cv::MORPH_CLOSE, kernel(cv::Rect(0, 0, 5, 5)), cv::Point(-1, -1), 1,
                      cv::BORDER_CONSTANT, cv::Scalar(0));
-    const long b1 = g_news.load();
+    const long b1 = boothscan::test::allocation_counts().total();
     cv::connectedComponentsWithStats(cand, labels, st, cen, 8, CV_32S);
-    const long b2 = g_news.load();
+    const long b2 = boothscan::test::allocation_counts().total();
     cv::findContours(mk, chains, hier, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
-    const long b3 = g_news.load();
+    const long b3 = boothscan::test::allocation_counts().total();
     base[0] = b1 - b0;
     base[1] = b2 - b1;
     base[2] = b3 - b2;
