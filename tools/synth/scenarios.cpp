@@ -1,0 +1,94 @@
+#include "tools/synth/scenarios.h"
+
+#include <algorithm>
+#include <array>
+
+namespace boothscan::synth {
+namespace {
+
+constexpr std::array<ScenarioId, 5> kAll = {ScenarioId::ArmAcross, ScenarioId::BothArms, ScenarioId::HandsOnHips,
+                                            ScenarioId::NoOcclusion, ScenarioId::SideStep};
+constexpr std::array<std::string_view, 5> kNames = {"arm-across", "both-arms", "hands-on-hips", "no-occlusion",
+                                                    "side-step"};
+
+// Arms hanging relaxed beside the body.
+constexpr ArmPose kRest{7, 0, 0, 12};
+// Forearm across the belly: elbow forward of the flank, forearm turned inward
+// and slightly forward so it clears the belly.
+constexpr ArmPose kAcrossBelly{8, 28, 72, 95};
+// Higher, across the chest (used with kAcrossBelly on the other arm).
+constexpr ArmPose kAcrossChest{4, 38, 80, 120};
+// Akimbo: upper arm out and down, the forearm folded back in to the hip.
+constexpr ArmPose kOnHip{48, 6, 90, 108};
+
+OccluderSpec forearm(bool left) {
+  if (left) return {"forearm_left", {Part::ForearmLeft, Part::HandLeft}};
+  return {"forearm_right", {Part::ForearmRight, Part::HandRight}};
+}
+
+double lerp1(double a, double b, double t) { return a + t * (b - a); }
+ArmPose lerp_arm(const ArmPose& a, const ArmPose& b, double t) {
+  return {lerp1(a.abduction_deg, b.abduction_deg, t), lerp1(a.flexion_deg, b.flexion_deg, t),
+          lerp1(a.rotation_deg, b.rotation_deg, t), lerp1(a.elbow_deg, b.elbow_deg, t)};
+}
+
+}  // namespace
+
+std::string_view scenario_name(ScenarioId id) noexcept { return kNames[static_cast<std::size_t>(id)]; }
+
+std::optional<ScenarioId> parse_scenario(std::string_view name) noexcept {
+  for (std::size_t i = 0; i < kNames.size(); ++i)
+    if (kNames[i] == name) return kAll[i];
+  return std::nullopt;
+}
+
+std::span<const ScenarioId> all_scenarios() noexcept { return kAll; }
+
+Scenario make_scenario(ScenarioId id) {
+  Scenario s;
+  s.id = id;
+  s.start.left = s.start.right = kRest;
+  s.end = s.start;
+  switch (id) {
+    case ScenarioId::ArmAcross:
+      s.end.right = kAcrossBelly;
+      s.occluders = {forearm(false)};
+      break;
+    case ScenarioId::BothArms:
+      s.end.right = kAcrossBelly;
+      s.end.left = kAcrossChest;
+      s.occluders = {forearm(false), forearm(true)};
+      break;
+    case ScenarioId::HandsOnHips:
+      s.end.left = s.end.right = kOnHip;
+      s.occluders = {forearm(false), forearm(true)};
+      break;
+    case ScenarioId::NoOcclusion:
+      s.end.left = s.end.right = ArmPose{16, 6, 0, 25};
+      break;
+    case ScenarioId::SideStep:
+      s.start.yaw_deg = 24;
+      s.end.yaw_deg = 32;
+      s.start.root_offset_m = {-0.06, 0, 0};
+      s.end.root_offset_m = {0.06, 0, 0};
+      s.end.right = kAcrossBelly;
+      s.occluders = {forearm(false)};
+      break;
+  }
+  return s;
+}
+
+BodyPose pose_at(const Scenario& scenario, double s) {
+  s = std::clamp(s, 0.0, 1.0);
+  const double t = s * s * (3 - 2 * s);  // smoothstep
+  const BodyPose& a = scenario.start;
+  const BodyPose& b = scenario.end;
+  BodyPose p;
+  p.root_offset_m = lerp(a.root_offset_m, b.root_offset_m, t);
+  p.yaw_deg = lerp1(a.yaw_deg, b.yaw_deg, t);
+  p.left = lerp_arm(a.left, b.left, t);
+  p.right = lerp_arm(a.right, b.right, t);
+  return p;
+}
+
+}  // namespace boothscan::synth
