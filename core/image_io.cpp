@@ -255,7 +255,9 @@ PngOutcome png_decode(PngSource& source, PngTarget target, PngPrepare prepare, v
       if (color_type == PNG_COLOR_TYPE_GRAY && bit_depth < 8) png_set_expand_gray_1_2_4_to_8(png);
       if (bit_depth == 16) png_set_scale_16(png);
       if ((color_type & PNG_COLOR_MASK_COLOR) == 0) png_set_gray_to_rgb(png);
-      if ((color_type & PNG_COLOR_MASK_ALPHA) != 0) png_set_strip_alpha(png);
+      // Palette expansion turns tRNS into an alpha channel as well.
+      if ((color_type & PNG_COLOR_MASK_ALPHA) != 0 || png_get_valid(png, info, PNG_INFO_tRNS) != 0)
+        png_set_strip_alpha(png);
       png_set_bgr(png);
       break;
   }
