@@ -12,7 +12,7 @@ constexpr std::array<std::string_view, 5> kNames = {"arm-across", "both-arms", "
                                                     "side-step"};
 
 // Arms hanging relaxed beside the body.
-constexpr ArmPose kRest{7, 0, 0, 12};
+constexpr ArmPose kRest{10, 0, 0, 12};
 // Forearm across the belly: elbow forward of the flank, forearm turned inward
 // and slightly forward so it clears the belly.
 constexpr ArmPose kAcrossBelly{8, 28, 72, 95};
@@ -22,14 +22,20 @@ constexpr ArmPose kAcrossChest{4, 38, 80, 120};
 constexpr ArmPose kOnHip{48, 6, 90, 108};
 
 OccluderSpec forearm(bool left) {
-  if (left) return {"forearm_left", {Part::ForearmLeft, Part::HandLeft}};
-  return {"forearm_right", {Part::ForearmRight, Part::HandRight}};
+  if (left) return {"forearm_left", {Part::ForearmLeft, Part::HandLeft}, Part::UpperArmLeft};
+  return {"forearm_right", {Part::ForearmRight, Part::HandRight}, Part::UpperArmRight};
 }
 
 double lerp1(double a, double b, double t) { return a + t * (b - a); }
-ArmPose lerp_arm(const ArmPose& a, const ArmPose& b, double t) {
-  return {lerp1(a.abduction_deg, b.abduction_deg, t), lerp1(a.flexion_deg, b.flexion_deg, t),
-          lerp1(a.rotation_deg, b.rotation_deg, t), lerp1(a.elbow_deg, b.elbow_deg, t)};
+ArmPose lerp_arm(const ArmPose& a, const ArmPose& b, double lift, double turn) {
+  return {lerp1(a.abduction_deg, b.abduction_deg, lift), lerp1(a.flexion_deg, b.flexion_deg, lift),
+          lerp1(a.rotation_deg, b.rotation_deg, turn), lerp1(a.elbow_deg, b.elbow_deg, lift)};
+}
+
+// Smoothstep of s over [from, to]: 0 before, 1 after.
+double ease(double s, double from, double to) {
+  const double x = std::clamp((s - from) / (to - from), 0.0, 1.0);
+  return x * x * (3 - 2 * x);
 }
 
 }  // namespace
@@ -79,15 +85,17 @@ Scenario make_scenario(ScenarioId id) {
 }
 
 BodyPose pose_at(const Scenario& scenario, double s) {
-  s = std::clamp(s, 0.0, 1.0);
-  const double t = s * s * (3 - 2 * s);  // smoothstep
+  const double t = ease(s, 0, 1);
+  // The arm first lifts (shoulder and elbow), then turns inward: turning
+  // while still low would sweep the hand through the belly.
+  const double lift = ease(s, 0, 0.65), turn = ease(s, 0.3, 1);
   const BodyPose& a = scenario.start;
   const BodyPose& b = scenario.end;
   BodyPose p;
   p.root_offset_m = lerp(a.root_offset_m, b.root_offset_m, t);
   p.yaw_deg = lerp1(a.yaw_deg, b.yaw_deg, t);
-  p.left = lerp_arm(a.left, b.left, t);
-  p.right = lerp_arm(a.right, b.right, t);
+  p.left = lerp_arm(a.left, b.left, lift, turn);
+  p.right = lerp_arm(a.right, b.right, lift, turn);
   return p;
 }
 

@@ -30,6 +30,7 @@ std::span<const ScenarioId> all_scenarios() noexcept;
 struct OccluderSpec {
   std::string name;          // "forearm_right", ...
   std::vector<Part> parts;   // the parts left out of the hidden-surface render
+  Part attached_to = Part::Background;  // the part it joins (its upper arm): overlap there is no occlusion
 };
 
 struct Scenario {
@@ -40,8 +41,9 @@ struct Scenario {
 
 Scenario make_scenario(ScenarioId id);
 
-// The pose at progress `s` in [0, 1] (eased so the motion starts and stops
-// gently): joint angles, yaw and offset interpolated between start and end.
+// The pose at progress `s` in [0, 1], eased so the motion starts and stops
+// gently: yaw and offset over the whole span, shoulder abduction/flexion and
+// elbow over [0, 0.65], the inward rotation over [0.3, 1].
 BodyPose pose_at(const Scenario& scenario, double s);
 
 }  // namespace boothscan::synth

@@ -163,17 +163,19 @@ core::Result<SynthOutput> render_sequence(const SynthParams& params) {
     OccluderTruth t;
     t.name = spec.name;
     t.parts = spec.parts;
+    t.attached_to = spec.attached_to;
     t.hidden_pixels_per_frame.reserve(static_cast<std::size_t>(params.frames));
     out.truth.occluders.push_back(std::move(t));
   }
 
   out.frames.resize(static_cast<std::size_t>(params.frames));
   for (int f = 0; f < params.frames; ++f) {
-    scene.primitives = build_body(params.body, frame_pose(params, scenario, f), placement);
+    SynthFrame& frame = out.frames[static_cast<std::size_t>(f)];
+    frame.pose = frame_pose(params, scenario, f);
+    scene.primitives = build_body(params.body, frame.pose, placement);
     cast_scene(scene, k, 0, hits);
     depth_buffer(hits, z);
 
-    SynthFrame& frame = out.frames[static_cast<std::size_t>(f)];
     frame.index = f;
     frame.t_us = std::llround(f * 1e6 / params.fps);
     frame.depth_mm.allocate(k.width, k.height);
@@ -203,7 +205,7 @@ core::Result<SynthOutput> render_sequence(const SynthParams& params) {
           const Hit& h = hits.at(x, y);
           if (h.id >= scene.primitives.size() || !(mask & (PrimitiveMask{1} << h.id))) continue;
           const Part behind = part_of(scene, cast_pixel(scene, k, x, y, mask));
-          if (behind == Part::Background) continue;
+          if (behind == Part::Background || behind == t.attached_to) continue;
           ++body;
           if (behind == Part::Torso || behind == Part::Pelvis) ++torso;
         }

@@ -63,6 +63,7 @@ core::Intrinsics intrinsics(const SynthParams& params);
 struct SynthFrame {
   int index = 0;
   std::int64_t t_us = 0;
+  BodyPose pose;               // the pose rendered (sway included)
   core::DepthImage depth_mm;   // with the sensor effects; millimetres (8-bit steps when depth_8bit)
   core::ColorImage color;      // BGR, with exposure and colour noise
 };
@@ -70,6 +71,7 @@ struct SynthFrame {
 struct OccluderTruth {
   std::string name;
   std::vector<Part> parts;
+  Part attached_to = Part::Background;  // its own upper arm: pixels of it behind the occluder do not count
   int onset_frame = -1;          // first frame hiding >= onset_min_pixels body pixels, -1 = never
   int hidden_body_pixels = 0;    // capture frame: body pixels it hides
   int hidden_torso_pixels = 0;   // capture frame: torso + pelvis pixels it hides
