@@ -67,7 +67,7 @@ struct BodyPose {
 // Where the person stands relative to the camera.
 struct Placement {
   double distance_m = 2.2;       // camera to the body's vertical axis (valid 1.5..2.5)
-  double camera_height_m = 0.9;  // camera above the floor, looking horizontally
+  double camera_height_m = 0.92;  // camera above the floor, looking horizontally
 };
 
 enum class Shape : std::uint8_t { Ellipsoid, Capsule };

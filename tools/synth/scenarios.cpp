@@ -17,7 +17,7 @@ constexpr ArmPose kRest{10, 0, 0, 12};
 // and slightly forward so it clears the belly.
 constexpr ArmPose kAcrossBelly{8, 28, 72, 95};
 // Higher, across the chest (used with kAcrossBelly on the other arm).
-constexpr ArmPose kAcrossChest{4, 38, 80, 120};
+constexpr ArmPose kAcrossChest{4, 50, 80, 100};
 // Akimbo: upper arm out and down, the forearm folded back in to the hip.
 constexpr ArmPose kOnHip{48, 6, 90, 108};
 

@@ -61,16 +61,17 @@ void ideal_depth(const float* z, int width, int height, const SensorParams& para
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
       const double zm = z[static_cast<std::size_t>(y) * width + x];
-      out.at(x, y) = in_range(zm, params) ? static_cast<std::uint16_t>(std::lround(zm * 1000.0)) : 0;
+      // The same rounding as apply_depth_sensor, so an ideal sensor reproduces the truth exactly.
+      out.at(x, y) = in_range(zm, params) ? static_cast<std::uint16_t>(std::min(65535.0, zm * 1000.0 + 0.5)) : 0;
     }
 }
 
 void apply_depth_sensor(const float* z, int width, int height, const SensorParams& p, std::uint64_t seed,
                         std::uint32_t frame, core::DepthMutView out) {
   // Range-gated millimetres first, so the neighbour tests read a plain buffer.
-  thread_local std::vector<float> mm;
+  thread_local std::vector<double> mm;
   mm.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
-  for (std::size_t i = 0; i < mm.size(); ++i) mm[i] = in_range(z[i], p) ? z[i] * 1000.0f : 0.0f;
+  for (std::size_t i = 0; i < mm.size(); ++i) mm[i] = in_range(z[i], p) ? z[i] * 1000.0 : 0.0;
   const auto at = [&](int x, int y) -> double { return mm[static_cast<std::size_t>(y) * width + x]; };
 
   const double bad_value_mm = 500.0 + 3000.0 * Rng(seed, 0, Stream::BadPixelValue).uniform(0);

@@ -39,8 +39,10 @@ struct SynthParams {
   int width = 640;       // up to core::Limits max_width x max_height (1280 x 720)
   int height = 480;
   double distance_m = 2.2;         // 1.5..2.5, camera to the body axis
-  double camera_height_m = 0.9;    // above the floor, optical axis horizontal
-  double vertical_fov_deg = 66;    // focal length: fy = fx = (H/2) / tan(fov/2), see intrinsics()
+  double camera_height_m = 0.92;   // above the floor, optical axis horizontal
+  // Focal length: fy = fx = (H/2) / tan(fov/2), see intrinsics(). 72 deg keeps a
+  // person up to ~1.8 m tall whole in view from 1.5 m (and any size from 2.2 m).
+  double vertical_fov_deg = 72;
   double wall_gap_m = 1.0;         // back wall this far behind the body axis
   bool sway = false;               // whole body drifts sideways and turns a little
   double sway_m = 0.03;            // amplitude of the drift
