@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <span>
 #include <string>
 #include <string_view>
@@ -73,6 +74,13 @@ int usage_error(const std::string& message) {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// CPU time of this process: on a shared machine wall time says little.
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 }  // namespace
@@ -172,18 +180,20 @@ int run_synth(std::span<char*> args) {
   }
 
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpu_seconds();
   auto out = synth::render_sequence(params);
   if (!out) {
     std::fprintf(stderr, "boothscan synth: %s\n", out.error().message.c_str());
     return kExitFailure;
   }
-  const double render_s = seconds_since(t0);
+  const double render_s = seconds_since(t0), render_cpu_s = cpu_seconds() - c0;
   const auto t1 = std::chrono::steady_clock::now();
+  const double c1 = cpu_seconds();
   if (auto r = synth::write_synth_output(params, *out, out_dir); !r) {
     std::fprintf(stderr, "boothscan synth: %s\n", r.error().message.c_str());
     return kExitFailure;
   }
-  const double write_s = seconds_since(t1);
+  const double write_s = seconds_since(t1), write_cpu_s = cpu_seconds() - c1;
   if (!quiet) {
     std::printf("wrote %s: %s, %s booth, %d frames %dx%d, capture frame %d\n", out_dir.c_str(),
                 std::string(synth::scenario_name(params.scenario)).c_str(),
@@ -192,7 +202,8 @@ int run_synth(std::span<char*> args) {
     for (const auto& o : out->truth.occluders)
       std::printf("  occluder %s: onset frame %d, hides %d body pixels (%d torso) in the capture frame\n",
                   o.name.c_str(), o.onset_frame, o.hidden_body_pixels, o.hidden_torso_pixels);
-    std::printf("  render %.3f s, write %.3f s\n", render_s, write_s);
+    std::printf("  render %.3f s (%.3f s CPU), write %.3f s (%.3f s CPU)\n", render_s, render_cpu_s, write_s,
+                write_cpu_s);
   }
   return kExitOk;
 }
