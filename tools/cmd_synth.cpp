@@ -175,7 +175,7 @@ int run_synth(std::span<char*> args) {
   }
   if (out_dir.empty()) return usage_error("no output directory (-o DIR)");
   if (auto ok = synth::validate(params); !ok) {
-    std::fprintf(stderr, "boothscan synth: %s\n", ok.error().message.c_str());
+    std::fprintf(stderr, "boothscan %s\n", ok.error().message.c_str());  // messages start with "synth:"
     return kExitUsage;
   }
 
@@ -183,7 +183,7 @@ int run_synth(std::span<char*> args) {
   const double c0 = cpu_seconds();
   auto out = synth::render_sequence(params);
   if (!out) {
-    std::fprintf(stderr, "boothscan synth: %s\n", out.error().message.c_str());
+    std::fprintf(stderr, "boothscan %s\n", out.error().message.c_str());
     return kExitFailure;
   }
   const double render_s = seconds_since(t0), render_cpu_s = cpu_seconds() - c0;
