@@ -326,6 +326,9 @@ Result<Recording> read_recording(const fs::path& dir) {
   } catch (const json::parse_error& e) {
     return fail(Errc::InvalidInput, file.string() + ": not valid JSON at byte " + std::to_string(e.byte) + " (" +
                                         e.what() + ")");
+  } catch (const json::exception& e) {
+    // e.g. out_of_range.406 for a number that overflows a double (1e999).
+    return fail(Errc::InvalidInput, file.string() + ": not valid JSON (" + e.what() + ")");
   } catch (const std::exception& e) {
     return fail(Errc::InvalidInput, file.string() + ": " + e.what());
   }

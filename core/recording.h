@@ -57,7 +57,8 @@ struct Recording {
 // Errors: Io (missing/unreadable), InvalidInput naming the full path of
 // recording.json and the field: ".../recording.json: unknown format version 2
 // (this build reads 1)", ".../recording.json: depth.intrinsics.fx must be a
-// positive number (got null)", "...: not valid JSON at byte 17 (...)".
+// positive number (got null)", "...: not valid JSON at byte 17 (...)" (nlohmann's
+// count of bytes read, i.e. the 1-based offset of the offending byte).
 Result<Recording> read_recording(const std::filesystem::path& dir);
 
 // Loads one frame's depth (millimetres: value * scale_mm rounded, clamped to

@@ -1,5 +1,8 @@
-// tests/support/temp_dir.h — a fresh directory under the system temporary
-// directory, removed with everything in it when the object goes out of scope.
+// tests/support/temp_dir.h — a fresh directory, removed with everything in it
+// when the object goes out of scope. It lives under $TMPDIR when that is set,
+// else under /dev/shm when that is a writable directory (the writers under
+// test fsync every file, which on a busy disk costs tens of milliseconds each
+// and is free on tmpfs), else under /tmp.
 #pragma once
 
 #include <filesystem>
@@ -9,7 +12,7 @@ namespace boothscan::test {
 
 class TempDir {
  public:
-  // Creates "<tmp>/boothscan-<prefix>-XXXXXX". Aborts the test binary if the
+  // Creates "<base>/boothscan-<prefix>-XXXXXX". Aborts the test binary if the
   // directory cannot be created (nothing useful can run without it).
   explicit TempDir(const std::string& prefix = "test");
   ~TempDir();
