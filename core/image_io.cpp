@@ -92,7 +92,6 @@ Result<FilePtr> open_for_reading(const fs::path& path) {
 
 // ---------------------------------------------------------------- destination rule
 
-template <class Pixel>
 Result<void> check_size(int width, int height, ExpectedSize expect, const std::string& what) {
   if ((expect.width > 0 && width != expect.width) || (expect.height > 0 && height != expect.height)) {
     return fail(Errc::InvalidInput, what + ": image is " + size_text(width, height) + " but " +
@@ -297,7 +296,7 @@ struct PngDestination {
 template <class Pixel>
 PngRows prepare_image(void* context, const PngHeader& header) {
   auto* dest = static_cast<PngDestination<Pixel>*>(context);
-  dest->status = check_size<Pixel>(header.width, header.height, dest->expect, *dest->what);
+  dest->status = check_size(header.width, header.height, dest->expect, *dest->what);
   if (dest->status) dest->status = fit_destination(*dest->into, header.width, header.height, *dest->what);
   if (!dest->status) return {};
   auto view = dest->into->view();
@@ -471,7 +470,7 @@ Result<void> decode_jpeg_image(std::span<const std::uint8_t> bytes, ColorImage& 
   tjhandle tj = jpeg_decompressor();
   auto header = jpeg_header(tj, bytes, what);
   if (!header) return std::unexpected(header.error());
-  if (auto ok = check_size<Bgr8>(header->width, header->height, expect, what); !ok) return ok;
+  if (auto ok = check_size(header->width, header->height, expect, what); !ok) return ok;
   if (auto ok = fit_destination(into, header->width, header->height, what); !ok) return ok;
   auto view = into.view();
   return jpeg_decode(tj, bytes, view.data, view.width, view.height, view.stride_bytes, what);
@@ -481,7 +480,16 @@ Result<void> read_whole_file(std::FILE* fp, const fs::path& path, std::vector<st
   struct stat info {};
   if (::fstat(::fileno(fp), &info) != 0)
     return fail(Errc::Io, path.string() + ": cannot stat (" + errno_text(errno) + ")");
-  bytes.resize(static_cast<std::size_t>(info.st_size));
+  // A JPEG of the largest image we would decode is far smaller than 3 bytes
+  // a pixel; anything bigger is not worth holding in memory.
+  const auto size = static_cast<std::size_t>(info.st_size);
+  if (size > kMaxDecodePixels * sizeof(Bgr8))
+    return fail(Errc::LimitExceeded, path.string() + ": " + std::to_string(size) + " bytes is too large for a JPEG");
+  try {
+    bytes.resize(size);
+  } catch (const std::bad_alloc&) {
+    return fail(Errc::LimitExceeded, path.string() + ": out of memory for " + std::to_string(size) + " bytes");
+  }
   if (std::fread(bytes.data(), 1, bytes.size(), fp) != bytes.size())
     return fail(Errc::Io, path.string() + ": read failed (" + errno_text(errno) + ")");
   return {};

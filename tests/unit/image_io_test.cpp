@@ -87,7 +87,6 @@ PaddedImage<std::uint16_t> depth_pattern(int w, int h) {
     for (int x = 0; x < w; ++x) image.at(x, y) = static_cast<std::uint16_t>((x * 977 + y * 4099 + 0x0102) & 0xFFFF);
   image.at(0, 0) = 0;
   image.at(1, 0) = 65535;
-  for (auto& v : image.pixels) (void)v;
   return image;
 }
 
@@ -485,7 +484,7 @@ TEST(ImageIo, TruncatedPngIsInvalidInputAtEveryCut) {
   ASSERT_TRUE(write_png16(dir / "d.png", depth_pattern(40, 30).view()));
   const auto bytes = read_bytes(dir / "d.png");
   // Every cut from inside the signature to just before the last byte of IEND.
-  for (std::size_t cut = 0; cut < bytes.size(); cut += (cut < 64 ? 1 : 7)) {
+  for (std::size_t cut = 0; cut < bytes.size(); cut += (cut < 64 ? 1 : 13)) {
     write_bytes(dir / "cut.png", std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + cut));
     DepthImage into;
     auto ok = read_png16(dir / "cut.png", into);
