@@ -11,6 +11,7 @@
 #pragma once
 
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <cstddef>
 #include <cstdint>
 
 #include "core/limits.h"
@@ -51,6 +52,13 @@ struct MeshTraits : public OpenMesh::DefaultTraits {
 };
 
 using Mesh = OpenMesh::TriMesh_ArrayKernelT<MeshTraits>;
+
+// The element counts reserve_mesh() reserves: the largest mesh `limits`
+// allow. Stages size per-element scratch (indexed by handle idx()) from it.
+struct MeshCapacity {
+  std::size_t vertices = 0, edges = 0, faces = 0;
+};
+MeshCapacity mesh_capacity(const Limits& limits);
 
 // Reserves vertices, edges and faces for the largest mesh `limits` allow.
 void reserve_mesh(Mesh& mesh, const Limits& limits);
