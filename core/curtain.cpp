@@ -1,0 +1,292 @@
+#include "core/curtain.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace boothscan::core {
+
+namespace {
+
+constexpr int kMaxMarginPx = 16;
+
+std::uint16_t depth_at(DepthView depth, float u, float v) {
+  const int x = std::clamp(static_cast<int>(std::lround(u)), 0, depth.width - 1);
+  const int y = std::clamp(static_cast<int>(std::lround(v)), 0, depth.height - 1);
+  return depth.at(x, y);
+}
+
+template <class Range>
+int count_alive(const Range& range) {
+  int n = 0;
+  for (auto it = range.begin(); it != range.end(); ++it) ++n;
+  return n;
+}
+
+}  // namespace
+
+CurtainRemover::CurtainRemover(const Limits& limits) : otsu_(256) {
+  const MeshCapacity cap = mesh_capacity(limits);
+  max_vertices_ = cap.vertices;
+  max_edges_ = cap.edges;
+  weight_.resize(max_edges_);
+  positive_.reserve(max_edges_);
+  curtain_.reserve(max_edges_);
+  behind_.resize(max_vertices_);
+  was_boundary_.resize(max_edges_);
+  side_.resize(max_vertices_);
+  parent_.resize(max_vertices_);
+  parts_.reserve(max_vertices_);
+  // A profile spans at most the image diagonal plus both margins.
+  const auto samples = static_cast<std::size_t>(limits.max_width + limits.max_height + 2 * kMaxMarginPx + 4);
+  profile_.reserve(samples);
+  diffs_.reserve(samples);
+}
+
+double CurtainRemover::edge_weight(const Mesh& mesh, Mesh::EdgeHandle eh) {
+  const auto h = mesh.halfedge_handle(eh, 0);
+  const Mesh::Point d = mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h));
+  const double len = d.norm();
+  if (!(len > 0.0)) return -1.0;
+  // Eq. 1: W = |e.Z| with e the unit edge direction; p = v1 - v0.
+  const double w = std::abs(d[2]) / len;
+  return w * (std::abs(d[2]) - std::abs(d[0]) - std::abs(d[1]));
+}
+
+bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2f p1, const CurtainParams& params) {
+  const OpenMesh::Vec2f d = p1 - p0;
+  const float span = std::max(std::abs(d[0]), std::abs(d[1]));
+  if (!(span > 0.f)) return false;
+  // Steps of one pixel along the dominant axis, so no pixel is read twice.
+  const OpenMesh::Vec2f dir = d / span;
+  const int inner = std::max(1, static_cast<int>(std::lround(span)));
+  const int margin = std::clamp(params.margin_px, 0, kMaxMarginPx);
+  auto inside = [&](OpenMesh::Vec2f p) {
+    return p[0] >= -0.5f && p[1] >= -0.5f && p[0] <= depth.width - 0.5f && p[1] <= depth.height - 0.5f;
+  };
+  // Profile: up to `margin` samples before p0, inner+1 samples p0..p1, up to
+  // `margin` after p1. The margins stop at the image border and at pixels
+  // without depth (background says nothing about the surface).
+  profile_.clear();
+  int before = 0;
+  for (int i = 1; i <= margin; ++i, ++before) {
+    const OpenMesh::Vec2f p = p0 - dir * static_cast<float>(i);
+    if (!inside(p) || depth_at(depth, p[0], p[1]) == 0) break;
+  }
+  for (int i = before; i >= 1; --i) {
+    const OpenMesh::Vec2f p = p0 - dir * static_cast<float>(i);
+    profile_.push_back(depth_at(depth, p[0], p[1]));
+  }
+  for (int i = 0; i <= inner; ++i) {
+    const OpenMesh::Vec2f p = p0 + d * (static_cast<float>(i) / static_cast<float>(inner));
+    const std::uint16_t z = depth_at(depth, p[0], p[1]);
+    // A hole in the depth between the endpoints is a discontinuity.
+    if (z == 0) return true;
+    profile_.push_back(z);
+  }
+  for (int i = 1; i <= margin; ++i) {
+    const OpenMesh::Vec2f p = p1 + dir * static_cast<float>(i);
+    if (!inside(p)) break;
+    const std::uint16_t z = depth_at(depth, p[0], p[1]);
+    if (z == 0) break;
+    profile_.push_back(z);
+  }
+  // diffs_[k] = |profile[k+1] - profile[k]|: [0, before) lead to p0,
+  // [before, before+inner) lie between the endpoints, the rest follow p1.
+  diffs_.clear();
+  for (std::size_t i = 1; i < profile_.size(); ++i) diffs_.push_back(std::abs(profile_[i] - profile_[i - 1]));
+  const auto b = static_cast<std::ptrdiff_t>(before), e = b + inner;
+  const float jump = *std::max_element(diffs_.begin() + b, diffs_.begin() + e);
+  if (jump < params.min_step_mm) return false;
+  // No context on one side (image border, silhouette): a ramp cut by the
+  // silhouette looks like a step; keep the surface. A curtain edge there has
+  // neighbours with context whose far vertex deletion takes its faces.
+  if (b == 0 || e == static_cast<std::ptrdiff_t>(diffs_.size())) return false;
+  auto median = [](auto first, auto last) -> double {
+    if (first == last) return 0.0;
+    auto mid = first + (last - first) / 2;
+    std::nth_element(first, mid, last);
+    return *mid;
+  };
+  // A ramp changes by about as much per pixel beside the edge as along it; a
+  // step is one jump between surfaces that are flat next to it. Either side
+  // sloping like the jump makes it a ramp (also where a ramp ends on a flat).
+  const double typical = std::max({median(diffs_.begin(), diffs_.begin() + b),
+                                   median(diffs_.begin() + e, diffs_.end()), params.noise_mm});
+  return jump >= params.step_ratio * typical;
+}
+
+int CurtainRemover::find_root(int v) {
+  while (parent_[static_cast<std::size_t>(v)] != v) {
+    auto& p = parent_[static_cast<std::size_t>(v)];
+    p = parent_[static_cast<std::size_t>(p)];  // path halving
+    v = p;
+  }
+  return v;
+}
+
+void CurtainRemover::label_occluders(Mesh& mesh, CurtainStats& stats) {
+  auto unite = [this](int a, int b) {
+    a = find_root(a);
+    b = find_root(b);
+    if (a != b) parent_[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+  };
+  auto is_curtain = [this](Mesh::EdgeHandle eh) {
+    return was_boundary_[static_cast<std::size_t>(eh.idx())] & 2;
+  };
+  const int n_vertices = static_cast<int>(mesh.n_vertices());
+  for (int v = 0; v < n_vertices; ++v) parent_[static_cast<std::size_t>(v)] = v;
+  // Near-side vertices of one part are joined by an edge of the part, or by a
+  // common neighbour on the part (not a far endpoint): sparse rims and grid
+  // corners leave rim vertices two edges apart.
+  for (auto vh : mesh.vertices()) {
+    if (side_[static_cast<std::size_t>(vh.idx())] != 1) continue;
+    for (auto heh : mesh.voh_range(vh)) {
+      if (is_curtain(mesh.edge_handle(heh))) continue;
+      const auto w = mesh.to_vertex_handle(heh);
+      const auto side_w = side_[static_cast<std::size_t>(w.idx())];
+      if (side_w == 1) {
+        unite(vh.idx(), w.idx());
+      } else if (side_w == 0) {
+        for (auto heh2 : mesh.voh_range(w)) {
+          const auto x = mesh.to_vertex_handle(heh2);
+          if (!is_curtain(mesh.edge_handle(heh2)) && side_[static_cast<std::size_t>(x.idx())] == 1)
+            unite(vh.idx(), x.idx());
+        }
+      }
+    }
+  }
+  parts_.clear();
+  for (auto vh : mesh.vertices()) {
+    const auto i = static_cast<std::size_t>(vh.idx());
+    if (side_[i] == 1 && find_root(vh.idx()) == vh.idx()) parts_.push_back({0, vh.idx()});
+  }
+  // Count members: parts_ is sorted by root, so a binary search finds a part.
+  for (auto vh : mesh.vertices()) {
+    if (side_[static_cast<std::size_t>(vh.idx())] != 1) continue;
+    const int root = find_root(vh.idx());
+    auto it = std::lower_bound(parts_.begin(), parts_.end(), root,
+                               [](const std::pair<int, int>& p, int r) { return p.second < r; });
+    ++it->first;
+  }
+  std::sort(parts_.begin(), parts_.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  stats.occluders = static_cast<int>(parts_.size());
+  stats.occluders_truncated = parts_.size() > 255;
+  // The root's parent slot now holds its id (negated so find_root stops).
+  for (std::size_t k = 0; k < parts_.size(); ++k)
+    parent_[static_cast<std::size_t>(parts_[k].second)] = -static_cast<int>(std::min<std::size_t>(k + 1, 255));
+  for (auto vh : mesh.vertices()) {
+    if (side_[static_cast<std::size_t>(vh.idx())] != 1) continue;
+    int v = vh.idx();
+    while (parent_[static_cast<std::size_t>(v)] >= 0) v = parent_[static_cast<std::size_t>(v)];
+    mesh.data(vh).occluder = static_cast<std::uint8_t>(-parent_[static_cast<std::size_t>(v)]);
+  }
+}
+
+Result<CurtainStats> CurtainRemover::run(Mesh& mesh, DepthView depth, const CurtainParams& params) {
+  if (mesh.n_vertices() > max_vertices_ || mesh.n_edges() > max_edges_)
+    return fail(Errc::LimitExceeded, "curtain: mesh of " + std::to_string(mesh.n_vertices()) + " vertices, " +
+                                         std::to_string(mesh.n_edges()) +
+                                         " edges exceeds core.limits.max_samples / core.limits.max_triangles");
+  if (depth.empty()) return fail(Errc::InvalidInput, "curtain: empty depth image");
+  if (static_cast<std::size_t>(depth.width + depth.height + 4) > profile_.capacity() - 2 * kMaxMarginPx)
+    return fail(Errc::InvalidInput, "curtain: depth image " + std::to_string(depth.width) + "x" +
+                                        std::to_string(depth.height) +
+                                        " exceeds core.limits.max_width x core.limits.max_height");
+  CurtainStats stats;
+  const std::size_t n_edges = mesh.n_edges(), n_vertices = mesh.n_vertices();
+  std::fill_n(behind_.begin(), n_vertices, std::uint8_t{0});
+  std::fill_n(side_.begin(), n_vertices, std::uint8_t{0});
+  std::fill_n(was_boundary_.begin(), n_edges, std::uint8_t{0});
+  std::fill_n(weight_.begin(), n_edges, -1.f);
+  for (auto vh : mesh.vertices()) mesh.data(vh).occluder = 0;
+
+  positive_.clear();
+  float max_f = 0.f;
+  for (auto eh : mesh.edges()) {
+    const auto i = static_cast<std::size_t>(eh.idx());
+    was_boundary_[i] = mesh.is_boundary(eh) ? 1 : 0;
+    const float f = static_cast<float>(edge_weight(mesh, eh));
+    weight_[i] = f;
+    if (f > 0.f) {
+      positive_.push_back(f);
+      max_f = std::max(max_f, f);
+    }
+  }
+  stats.positive_edges = static_cast<int>(positive_.size());
+  // The paper excludes F <= 0 (regular surface) and thresholds the rest.
+  stats.threshold_f = positive_.empty() ? 0.0 : otsu_.threshold(positive_, max_f);
+
+  curtain_.clear();
+  for (auto eh : mesh.edges()) {
+    const auto i = static_cast<std::size_t>(eh.idx());
+    if (!(weight_[i] > 0.f)) continue;
+    if (params.test != CurtainTest::Step && !(weight_[i] > stats.threshold_f)) continue;
+    ++stats.candidate_edges;
+    const auto h = mesh.halfedge_handle(eh, 0);
+    const auto a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
+    if (params.test != CurtainTest::Otsu &&
+        !is_step(depth, mesh.data(a).pixel, mesh.data(b).pixel, params)) {
+      ++stats.ramp_edges;
+      continue;
+    }
+    curtain_.push_back(eh);
+    was_boundary_[i] |= 2;  // bit 1: curtain edge (cleared before returning)
+    const bool a_near = mesh.point(a)[2] < mesh.point(b)[2];
+    const auto near_v = a_near ? a : b, far_v = a_near ? b : a;
+    // A vertex that is the far end of any curtain edge is on the occluded
+    // surface (or is deleted); it never counts as occluder.
+    side_[static_cast<std::size_t>(far_v.idx())] = 2;
+    if (side_[static_cast<std::size_t>(near_v.idx())] == 0) side_[static_cast<std::size_t>(near_v.idx())] = 1;
+  }
+  stats.curtain_edges = static_cast<int>(curtain_.size());
+  label_occluders(mesh, stats);
+
+  // Far-side marks for the bridge: the far end and, because the paper deletes
+  // it, the one-ring that becomes the new boundary.
+  for (auto eh : curtain_) {
+    const auto h = mesh.halfedge_handle(eh, 0);
+    auto a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
+    if (side_[static_cast<std::size_t>(a.idx())] == 2) std::swap(a, b);  // a near, b far
+    const std::uint8_t id = mesh.data(a).occluder;
+    if (id == 0) continue;  // both ends far: no occluder to attribute
+    behind_[static_cast<std::size_t>(b.idx())] = id;
+    for (auto w : mesh.vv_range(b)) {
+      auto& mark = behind_[static_cast<std::size_t>(w.idx())];
+      if (side_[static_cast<std::size_t>(w.idx())] != 1 && mark == 0) mark = id;
+    }
+  }
+
+  const auto faces_before = count_alive(mesh.faces());
+  const auto vertices_before = count_alive(mesh.vertices());
+  // The paper deletes "a vertex having a smaller z value" in its depth
+  // image's convention, where brighter (larger) means nearer: that is the
+  // endpoint farther from the camera, larger z in our frame. Deleting it keeps
+  // the occluding arm intact (its surface is seen) and opens the occluded
+  // surface, which hole filling rebuilds anyway; it also takes every face
+  // around that vertex, so a curtain face whose other crossing edge fell
+  // under the threshold goes too.
+  for (auto eh : curtain_) {
+    const auto i = static_cast<std::size_t>(eh.idx());
+    was_boundary_[i] &= 1;
+    if (mesh.status(eh).deleted()) continue;
+    if (params.removal == CurtainRemoval::FarVertex) {
+      const auto h = mesh.halfedge_handle(eh, 0);
+      const auto a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
+      const auto far_v = mesh.point(a)[2] < mesh.point(b)[2] ? b : a;
+      if (!mesh.status(far_v).deleted()) mesh.delete_vertex(far_v, true);
+    } else {
+      for (int s = 0; s < 2; ++s) {
+        const auto fh = mesh.face_handle(mesh.halfedge_handle(eh, s));
+        if (fh.is_valid() && !mesh.status(fh).deleted()) mesh.delete_face(fh, true);
+      }
+    }
+  }
+  stats.faces_deleted = faces_before - count_alive(mesh.faces());
+  stats.vertices_deleted = vertices_before - count_alive(mesh.vertices());
+  return stats;
+}
+
+}  // namespace boothscan::core
