@@ -50,8 +50,12 @@ enum class CurtainTest : std::uint8_t {
 };
 
 struct CurtainParams {
-  CurtainRemoval removal = CurtainRemoval::FarVertex;  // config: core.curtain.removal
-  CurtainTest test = CurtainTest::OtsuAndStep;         // config: core.curtain.test
+  // Defaults measured on the test scenes (tests/unit/curtain_test.cpp,
+  // Curtain.ComparesVariantsOnTheTestScenes): Step leaves no curtain face and
+  // keeps every ramp edge; Faces then removes only the curtain faces, where
+  // FarVertex also takes a ring of the occluded surface.
+  CurtainRemoval removal = CurtainRemoval::Faces;  // config: core.curtain.removal
+  CurtainTest test = CurtainTest::Step;            // config: core.curtain.test
   int histogram_bins = 256;                            // Otsu histogram over [0, max F]
   // Step test: the depth image is sampled along the edge, extended by
   // margin_px on both sides. A step has one jump between the endpoints of at

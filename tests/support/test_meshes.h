@@ -53,14 +53,15 @@ Scene bar_to_border();
 // 120 mm per pixel, i.e. 50-75 degrees): a body flank, not a curtain.
 Scene steep_ramp();
 
-// True when some face joins two layers: its vertices' depths differ by more
-// than gap_m.
+// Faces joining two layers: their vertices' depths differ by more than gap_m.
 int faces_joining_layers(const core::Mesh& mesh, double gap_m);
-// Number of edges with more than two faces or non-manifold vertices.
+// Manifoldness and orientation. OpenMesh's halfedge structure cannot hold an
+// edge with more than two faces, so edge-manifoldness reduces to no live edge
+// without a face.
 struct ManifoldReport {
-  int bad_edges = 0;        // an edge with a face count not in {1, 2}
-  int complex_vertices = 0; // a vertex whose faces form more than one fan
-  int flipped_faces = 0;    // a face whose normal points away from the camera
+  int bad_edges = 0;         // a live edge with no face
+  int complex_vertices = 0;  // a vertex whose faces form more than one fan
+  int flipped_faces = 0;     // a face whose image winding is not the mesh's (front-facing) one
 };
 ManifoldReport check_manifold(const core::Mesh& mesh);
 

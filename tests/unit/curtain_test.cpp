@@ -3,8 +3,28 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <new>
 
+#include "core/bridge.h"
+#include "core/repair.h"
 #include "tests/support/test_meshes.h"
+
+// Counting allocator for the fixed-memory tests of this file: counts while
+// g_count_allocations is set. Replaces the global operator new for the whole
+// test binary; only this file may define it.
+namespace {
+bool g_count_allocations = false;
+long g_allocations = 0;
+}  // namespace
+
+void* operator new(std::size_t size) {
+  if (g_count_allocations) ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace boothscan::core {
 namespace {
@@ -25,29 +45,212 @@ Limits small_limits() {
   return limits;
 }
 
-TEST(Curtain, Debug) {
-  Limits limits = small_limits();
-  for (auto scene : {test_support::plane_with_bar(), test_support::steep_ramp(), test_support::two_bars(),
-                     test_support::bar_to_border()}) {
-    for (auto removal : {CurtainRemoval::FarVertex, CurtainRemoval::Faces})
-      for (auto test : {CurtainTest::Otsu, CurtainTest::OtsuAndStep, CurtainTest::Step}) {
-        Mesh mesh;
-        reserve_mesh(mesh, limits);
-        build_grid_mesh(scene, 1, mesh);
-        const int joined = faces_joining_layers(mesh, 0.05);
-        CurtainRemover remover(limits);
-        CurtainParams params;
-        params.removal = removal;
-        params.test = test;
-        auto stats = remover.run(mesh, scene.depth.view(), params);
-        ASSERT_TRUE(stats) << stats.error().message;
-        auto m = check_manifold(mesh);
-        std::printf("rem %d test %d: pos %d thr %.3f cand %d ramp %d curtain %d vdel %d fdel %d occ %d joined %d->%d  complex %d flipped %d\n",
-                    int(removal), int(test), stats->positive_edges, stats->threshold_f, stats->candidate_edges,
-                    stats->ramp_edges, stats->curtain_edges, stats->vertices_deleted, stats->faces_deleted,
-                    stats->occluders, joined, faces_joining_layers(mesh, 0.05), m.complex_vertices, m.flipped_faces);
-      }
+struct CurtainRun {
+  Mesh mesh;
+  CurtainStats stats;
+};
+
+CurtainRun remove_curtains(const test_support::Scene& scene, const CurtainParams& params = {}) {
+  const Limits limits = small_limits();
+  CurtainRun run;
+  reserve_mesh(run.mesh, limits);
+  build_grid_mesh(scene, 1, run.mesh);
+  CurtainRemover remover(limits);
+  auto stats = remover.run(run.mesh, scene.depth.view(), params);
+  EXPECT_TRUE(stats) << stats.error().message;
+  if (stats) run.stats = *stats;
+  return run;
+}
+
+TEST(CurtainWeight, IsNegativeOnAFrontalPlaneAndPositiveOnADepthStep) {
+  Mesh mesh;
+  auto a = mesh.add_vertex({0.0, 0.0, 2.0}), b = mesh.add_vertex({0.03, 0.0, 2.0});
+  auto c = mesh.add_vertex({0.0, 0.03, 1.6});
+  mesh.add_face(a, c, b);
+  const double flat = CurtainRemover::edge_weight(mesh, mesh.edge_handle(mesh.find_halfedge(a, b)));
+  const double step = CurtainRemover::edge_weight(mesh, mesh.edge_handle(mesh.find_halfedge(a, c)));
+  EXPECT_LE(flat, 0.0) << "a frontal edge is regular surface";
+  EXPECT_NEAR(step, (0.4 / std::sqrt(0.4 * 0.4 + 0.03 * 0.03)) * (0.4 - 0.03), 1e-9) << "eq. 1";
+}
+
+TEST(Curtain, RemovesTheCurtainBetweenABarAndThePlaneBehind) {
+  const auto scene = test_support::plane_with_bar();
+  CurtainRun run = remove_curtains(scene);
+  EXPECT_GT(run.stats.curtain_edges, 0);
+  EXPECT_EQ(faces_joining_layers(run.mesh, 0.05), 0) << "no face may join the bar (1.6 m) and the body (~1.9 m)";
+  EXPECT_EQ(run.stats.occluders, 1);
+  // Every bar vertex on the bar's rim is near side and flagged occluder 1;
+  // nothing else is flagged.
+  int rim = 0, flagged_rim = 0;
+  for (auto vh : run.mesh.vertices()) {
+    const auto p = run.mesh.data(vh).pixel;
+    const bool on_bar = p[0] >= 14 && p[0] <= 49 && p[1] >= 20 && p[1] <= 27;
+    const bool on_rim = on_bar && (p[0] == 14 || p[0] == 49 || p[1] == 20 || p[1] == 27);
+    const auto id = run.mesh.data(vh).occluder;
+    if (!on_bar) {
+      EXPECT_EQ(id, 0) << "vertex at (" << p[0] << "," << p[1] << ") is not on the bar";
+    }
+    if (on_rim) {
+      ++rim;
+      flagged_rim += id == 1;
+    }
   }
+  EXPECT_EQ(flagged_rim, rim) << "bar rim vertices flagged occluder 1";
+  const auto m = check_manifold(run.mesh);
+  EXPECT_EQ(m.complex_vertices, 0);
+  EXPECT_EQ(m.flipped_faces, 0);
+  EXPECT_EQ(m.bad_edges, 0);
+}
+
+TEST(Curtain, KeepsEveryEdgeOfASteepRamp) {
+  const auto scene = test_support::steep_ramp();
+  CurtainRun run = remove_curtains(scene);
+  EXPECT_GT(run.stats.positive_edges, 0) << "the ramp is steep enough for positive F";
+  EXPECT_EQ(run.stats.curtain_edges, 0) << "a ramp is real surface: got " << run.stats.curtain_edges << " removed";
+  EXPECT_EQ(run.stats.faces_deleted, 0);
+}
+
+TEST(Curtain, PaperRuleAloneCutsASteepRamp) {
+  // Why the step test exists: Otsu always splits the positive F values, so a
+  // flank with no occlusion loses its steepest edges.
+  CurtainParams paper;
+  paper.test = CurtainTest::Otsu;
+  paper.removal = CurtainRemoval::FarVertex;
+  CurtainRun run = remove_curtains(test_support::steep_ramp(), paper);
+  EXPECT_GT(run.stats.curtain_edges, 0);
+}
+
+TEST(Curtain, GivesTwoBarsTheirOwnOccluderIds) {
+  CurtainRun run = remove_curtains(test_support::two_bars());
+  EXPECT_EQ(run.stats.occluders, 2);
+  EXPECT_EQ(faces_joining_layers(run.mesh, 0.05), 0);
+  int left_id = -1, right_id = -1;
+  bool consistent = true;
+  for (auto vh : run.mesh.vertices()) {
+    const auto id = run.mesh.data(vh).occluder;
+    if (id == 0) continue;
+    int& slot = run.mesh.data(vh).pixel[0] < 32 ? left_id : right_id;
+    if (slot == -1) slot = id;
+    consistent &= slot == id;
+  }
+  EXPECT_TRUE(consistent) << "each bar carries one id";
+  EXPECT_TRUE((left_id == 1 && right_id == 2) || (left_id == 2 && right_id == 1))
+      << "ids 1 and 2 expected, got " << left_id << " and " << right_id;
+}
+
+TEST(Curtain, ComparesVariantsOnTheTestScenes) {
+  // Prints the measurement behind CurtainParams' defaults: curtain faces left
+  // (faces joining layers), edges removed on a ramp, faces removed.
+  struct Variant {
+    const char* name;
+    CurtainRemoval removal;
+    CurtainTest test;
+  };
+  const Variant variants[] = {
+      {"paper: Otsu + far vertex", CurtainRemoval::FarVertex, CurtainTest::Otsu},
+      {"Otsu + faces", CurtainRemoval::Faces, CurtainTest::Otsu},
+      {"Otsu+step + far vertex", CurtainRemoval::FarVertex, CurtainTest::OtsuAndStep},
+      {"Otsu+step + faces", CurtainRemoval::Faces, CurtainTest::OtsuAndStep},
+      {"step + far vertex", CurtainRemoval::FarVertex, CurtainTest::Step},
+      {"step + faces (default)", CurtainRemoval::Faces, CurtainTest::Step},
+  };
+  std::printf("%-26s | bar: left/joined del | 2 bars: left del | border: left del | ramp: edges del\n", "variant");
+  for (const auto& v : variants) {
+    CurtainParams p;
+    p.removal = v.removal;
+    p.test = v.test;
+    auto row = [&](const test_support::Scene& s, int& joined_before, int& left, int& deleted, int& edges) {
+      Mesh m;
+      reserve_mesh(m, small_limits());
+      build_grid_mesh(s, 1, m);
+      joined_before = faces_joining_layers(m, 0.05);
+      CurtainRun r = remove_curtains(s, p);
+      left = faces_joining_layers(r.mesh, 0.05);
+      deleted = r.stats.faces_deleted;
+      edges = r.stats.curtain_edges;
+      EXPECT_EQ(check_manifold(r.mesh).bad_edges, 0);
+    };
+    int jb1, l1, d1, e1, jb2, l2, d2, e2, jb3, l3, d3, e3, jb4, l4, d4, e4;
+    row(test_support::plane_with_bar(), jb1, l1, d1, e1);
+    row(test_support::two_bars(), jb2, l2, d2, e2);
+    row(test_support::bar_to_border(), jb3, l3, d3, e3);
+    row(test_support::steep_ramp(), jb4, l4, d4, e4);
+    std::printf("%-26s | %3d/%3d %4d | %3d/%3d %4d | %3d/%3d %4d | %4d %4d\n", v.name, l1, jb1, d1, l2, jb2, d2, l3,
+                jb3, d3, e4, d4);
+    if (v.test == CurtainTest::Step) {
+      EXPECT_EQ(l1 + l2 + l3, 0) << v.name << ": curtain faces left";
+      EXPECT_EQ(e4, 0) << v.name << ": ramp edges removed";
+    }
+  }
+}
+
+TEST(Curtain, RejectsAMeshOverItsLimits) {
+  Limits tiny = small_limits();
+  tiny.max_samples = 10;
+  tiny.max_contour_points = 0;
+  tiny.max_holes = 0;
+  tiny.max_triangles = 10;
+  CurtainRemover remover(tiny);
+  const auto scene = test_support::plane_with_bar();
+  Mesh mesh;
+  build_grid_mesh(scene, 1, mesh);
+  auto r = remover.run(mesh, scene.depth.view(), {});
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::LimitExceeded);
+  EXPECT_NE(r.error().message.find("core.limits."), std::string::npos) << r.error().message;
+}
+
+TEST(OcclusionStages, WarmRunAllocatesOnlyInsideOpenMesh) {
+  const Limits limits = small_limits();
+  CurtainRemover remover(limits);
+  BridgeBuilder bridge(limits);
+  CollapsedAreaRepair repair(limits);
+  const auto scene = test_support::bar_to_border();
+  Mesh mesh;
+  reserve_mesh(mesh, limits);
+  long curtain_allocs = 0, bridge_allocs = 0, repair_allocs = 0, detect_allocs = 0;
+  int faces_deleted = 0;
+  for (int round = 0; round < 2; ++round) {
+    build_grid_mesh(scene, 1, mesh);
+    // Detection alone (a parameter set that finds nothing to delete: the
+    // steep-ramp case) must not allocate at all.
+    CurtainParams none;
+    none.min_step_mm = 1e9;
+    g_allocations = 0;
+    g_count_allocations = true;
+    auto d = remover.run(mesh, scene.depth.view(), none);
+    g_count_allocations = false;
+    detect_allocs = g_allocations;
+    ASSERT_TRUE(d);
+    ASSERT_EQ(d->curtain_edges, 0);
+
+    g_allocations = 0;
+    g_count_allocations = true;
+    auto c = remover.run(mesh, scene.depth.view(), {});
+    curtain_allocs = g_allocations;
+    g_allocations = 0;
+    auto b = bridge.run(mesh, remover.marks(), {});
+    bridge_allocs = g_allocations;
+    g_allocations = 0;
+    auto r = repair.run(mesh, remover.marks(), {});
+    repair_allocs = g_allocations;
+    g_count_allocations = false;
+    ASSERT_TRUE(c && b && r);
+    faces_deleted = c->faces_deleted;
+    if (round == 1)
+      std::printf("warm run allocations: detection %ld, curtain %ld (%d faces deleted), bridge %ld, repair %ld\n",
+                  detect_allocs, curtain_allocs, c->faces_deleted, bridge_allocs, repair_allocs);
+  }
+#ifndef NDEBUG
+  GTEST_SKIP() << "built without NDEBUG: OpenMesh's property accessors assert() on a std::string of the type "
+                  "name, one allocation per access; build with CXXFLAGS=-DNDEBUG to measure";
+#endif
+  EXPECT_EQ(detect_allocs, 0) << "F, Otsu, step test and occluder labelling allocate nothing";
+  // OpenMesh's delete_face builds small temporary vectors (measured ~7 per
+  // face); bounded by the faces deleted, freed at once.
+  EXPECT_LE(curtain_allocs, 8L * faces_deleted);
+  EXPECT_EQ(bridge_allocs, 0) << "bridge faces reuse OpenMesh's add_face buffers when warm";
+  EXPECT_EQ(repair_allocs, 0);
 }
 
 }  // namespace
