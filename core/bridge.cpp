@@ -24,7 +24,7 @@ bool BridgeBuilder::is_new(const Mesh& mesh, const CurtainMarks& marks, Mesh::Ha
   return e >= marks.was_boundary.size() || marks.was_boundary[e] == 0;
 }
 
-void BridgeBuilder::emit(const Mesh& mesh, const CurtainMarks& marks, std::span<const Mesh::VertexHandle> loop,
+void BridgeBuilder::emit(const CurtainMarks& marks, std::span<const Mesh::VertexHandle> loop,
                          Mesh::HalfedgeHandle first, bool bridged, BridgeStats& stats) {
   stats.longest_loop = std::max(stats.longest_loop, static_cast<int>(loop.size()));
   if (loop.size() > max_loop_) {
@@ -47,7 +47,6 @@ void BridgeBuilder::emit(const Mesh& mesh, const CurtainMarks& marks, std::span<
     std::copy(loop.begin(), loop.end(), storage_.begin() + static_cast<std::ptrdiff_t>(offset));
   loops_.push_back(BoundaryLoop{std::span<const Mesh::VertexHandle>(storage_.data() + offset, loop.size()), first,
                                 id, bridged});
-  (void)mesh;
 }
 
 Result<BridgeStats> BridgeBuilder::run(Mesh& mesh, const CurtainMarks& marks, const BridgeParams& params) {
@@ -107,7 +106,7 @@ Result<BridgeStats> BridgeBuilder::run(Mesh& mesh, const CurtainMarks& marks, co
       }
       Mesh::VertexHandle* out = storage_.data() + loops_.size() * max_loop_;
       for (std::size_t i = 0; i < n; ++i) out[i] = mesh.from_vertex_handle(cycle_[i]);
-      emit(mesh, marks, std::span<const Mesh::VertexHandle>(out, n), cycle_[0], false, stats);
+      emit(marks, std::span<const Mesh::VertexHandle>(out, n), cycle_[0], false, stats);
       ++stats.closed_loops;
       continue;
     }
@@ -174,7 +173,7 @@ Result<BridgeStats> BridgeBuilder::run(Mesh& mesh, const CurtainMarks& marks, co
       ++stats.loops_too_long;
       continue;
     }
-    emit(mesh, marks, std::span<const Mesh::VertexHandle>(out, count), h0, true, stats);
+    emit(marks, std::span<const Mesh::VertexHandle>(out, count), h0, true, stats);
     ++stats.bridged_loops;
   }
   return stats;

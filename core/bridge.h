@@ -69,7 +69,7 @@ class BridgeBuilder {
 
  private:
   bool is_new(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle h) const;
-  void emit(const Mesh& mesh, const CurtainMarks& marks, std::span<const Mesh::VertexHandle> loop,
+  void emit(const CurtainMarks& marks, std::span<const Mesh::VertexHandle> loop,
             Mesh::HalfedgeHandle first, bool bridged, BridgeStats& stats);
 
   std::size_t max_vertices_, max_halfedges_, max_loop_;

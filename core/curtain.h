@@ -56,7 +56,7 @@ struct CurtainParams {
   // FarVertex also takes a ring of the occluded surface.
   CurtainRemoval removal = CurtainRemoval::Faces;  // config: core.curtain.removal
   CurtainTest test = CurtainTest::Step;            // config: core.curtain.test
-  int histogram_bins = 256;                            // Otsu histogram over [0, max F]
+  // (Otsu's histogram has 256 bins over [0, max F], fixed at construction.)
   // Step test: the depth image is sampled along the edge, extended by
   // margin_px on both sides. A step has one jump between the endpoints of at
   // least min_step_mm and step_ratio times the median change per sample.
