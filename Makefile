@@ -98,7 +98,7 @@ HAVE_LIBCAMERA := $(shell $(PKG_CONFIG) --exists libcamera && echo 1)
 
 # ---------------------------------------------------------------- flags
 CXXSTD := -std=c++2b
-OPT ?= -O2 -g
+OPT ?= -O2 -g -DNDEBUG
 WARN := -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wno-missing-field-initializers
 CPPFLAGS_ALL := -I. $(OPENCV_CFLAGS) \
   $(filter-out -I/usr/include/opencv4,$(call pkg_cflags,$(CORE_PKGS) $(CONFIG_PKGS) $(HAL_PKGS) $(DAEMON_PKGS))) \

@@ -8,23 +8,17 @@
 
 #include "core/bridge.h"
 #include "core/repair.h"
+#include "tests/support/alloc_counter.h"
 #include "tests/support/test_meshes.h"
 
-// Counting allocator for the fixed-memory tests of this file: counts while
-// g_count_allocations is set. Replaces the global operator new for the whole
-// test binary; only this file may define it.
+// Allocations counted by tests/support/alloc_counter (every caller, our code
+// and OpenMesh's compiled library alike): `g_allocations` reads the count
+// since the last reset.
 namespace {
-bool g_count_allocations = false;
-long g_allocations = 0;
+long g_mark = 0;
+void reset_allocations() { g_mark = boothscan::test::allocation_counts().total(); }
+long allocations() { return boothscan::test::allocation_counts().total() - g_mark; }
 }  // namespace
-
-void* operator new(std::size_t size) {
-  if (g_count_allocations) ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace boothscan::core {
 namespace {
@@ -216,25 +210,21 @@ TEST(OcclusionStages, WarmRunAllocatesOnlyInsideOpenMesh) {
     // steep-ramp case) must not allocate at all.
     CurtainParams none;
     none.min_step_mm = 1e9;
-    g_allocations = 0;
-    g_count_allocations = true;
+    reset_allocations();
     auto d = remover.run(mesh, scene.depth.view(), none);
-    g_count_allocations = false;
-    detect_allocs = g_allocations;
+    detect_allocs = allocations();
     ASSERT_TRUE(d);
     ASSERT_EQ(d->curtain_edges, 0);
 
-    g_allocations = 0;
-    g_count_allocations = true;
+    reset_allocations();
     auto c = remover.run(mesh, scene.depth.view(), {});
-    curtain_allocs = g_allocations;
-    g_allocations = 0;
+    curtain_allocs = allocations();
+    reset_allocations();
     auto b = bridge.run(mesh, remover.marks(), {});
-    bridge_allocs = g_allocations;
-    g_allocations = 0;
+    bridge_allocs = allocations();
+    reset_allocations();
     auto r = repair.run(mesh, remover.marks(), {});
-    repair_allocs = g_allocations;
-    g_count_allocations = false;
+    repair_allocs = allocations();
     ASSERT_TRUE(c && b && r);
     faces_deleted = c->faces_deleted;
     if (round == 1)
