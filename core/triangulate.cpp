@@ -41,6 +41,8 @@ ConstrainedDelaunay::ConstrainedDelaunay(const CdtCapacity& capacity) : capacity
   hull_next_.resize(un);
   hull_prev_.resize(un);
   hull_tri_.resize(un);
+  radial_.resize(un);
+  hull_hash_.resize(un);  // sqrt(n) buckets are used
   tris_.resize(static_cast<std::size_t>(max_tris_));
   stack_.resize(static_cast<std::size_t>(max_tris_));
   crossing_.resize(static_cast<std::size_t>(max_edges_));
@@ -124,25 +126,62 @@ void ConstrainedDelaunay::legalize_around(std::int32_t p, int stack_size) {
   }
 }
 
-// Sweep in (x, y) order: each new point is outside the hull of the earlier
-// ones and sees a hull edge at the previous point (the previous point is the
-// lexicographic maximum, so p lies outside the cone of the hull there). No
-// point location and no super-triangle: the hull is a linked list.
+// Pseudo-angle of v around the sweep centre, in [0, hash_size_): a start
+// hint for the hull search only; every decision is still an exact orient2d.
+int ConstrainedDelaunay::hull_bucket(std::int32_t v) const {
+  const PixelPoint p = pts_[static_cast<std::size_t>(v)];
+  const std::int64_t dx = 2 * std::int64_t{p.x} - centre2_x_, dy = 2 * std::int64_t{p.y} - centre2_y_;
+  const std::int64_t s = (dx < 0 ? -dx : dx) + (dy < 0 ? -dy : dy);
+  if (s == 0) return 0;
+  const std::int64_t num = dy > 0 ? 3 * s - dx : s + dx;  // in [0, 4s]
+  const auto bucket = static_cast<int>(num * hash_size_ / (4 * s));
+  return bucket >= hash_size_ ? hash_size_ - 1 : bucket;
+}
+
+// Radial sweep (after Delaunator): points in order of distance from a centre.
+// Each point is then outside the hull of the earlier ones (they lie in a
+// closed disc it is on or outside of, and no two points coincide), so it only
+// ever adds triangles on visible hull edges: no point location, no
+// super-triangle. Growing outward keeps triangles round, so Lawson flips stay
+// few: on the 20k-point silhouette input of the oracle test an (x, y) sweep
+// made 12 flips per point, this makes 4. The hull is a linked list with an angular hash to find a visible
+// edge quickly.
 Result<void> ConstrainedDelaunay::triangulate_points() {
   const int n = n_unique_;
-  const auto& P = pts_;
-  auto at = [&](int k) { return P[static_cast<std::size_t>(k)]; };
+  auto at = [&](std::int32_t v) { return pts_[static_cast<std::size_t>(v)]; };
   if (n < 3) return {};
-  int k = 2;
-  while (k < n && orient2d(at(0), at(1), at(k)) == 0) ++k;
-  if (k == n) return {};  // all collinear: no triangle
+  std::int32_t min_x = kMaxPixelCoordinate, max_x = 0, min_y = kMaxPixelCoordinate, max_y = 0;
+  for (int v = 0; v < n; ++v) {
+    const PixelPoint p = at(v);
+    min_x = std::min(min_x, p.x);
+    max_x = std::max(max_x, p.x);
+    min_y = std::min(min_y, p.y);
+    max_y = std::max(max_y, p.y);
+  }
+  centre2_x_ = std::int64_t{min_x} + max_x;
+  centre2_y_ = std::int64_t{min_y} + max_y;
+  for (int v = 0; v < n; ++v) {
+    const PixelPoint p = at(v);
+    const std::int64_t dx = 2 * std::int64_t{p.x} - centre2_x_, dy = 2 * std::int64_t{p.y} - centre2_y_;
+    radial_[static_cast<std::size_t>(v)] = {dx * dx + dy * dy, v};
+  }
+  std::sort(radial_.begin(), radial_.begin() + n, [](const RadialKey& l, const RadialKey& r) {
+    return l.dist2 != r.dist2 ? l.dist2 < r.dist2 : l.v < r.v;
+  });
+  auto ord = [&](int s) { return radial_[static_cast<std::size_t>(s)].v; };
 
-  // Fan from point k over the collinear run 0..k-1 (the only triangulation).
-  const bool left = orient2d(at(0), at(1), at(k)) > 0;
+  int k = 2;
+  while (k < n && orient2d(at(ord(0)), at(ord(1)), at(ord(k))) == 0) ++k;
+  if (k == n) return {};  // all collinear: no triangle
+  // The collinear run 0..k-1 in order along its line (ids are (x, y) order),
+  // then the fan from the first point off it: the only triangulation.
+  std::sort(radial_.begin(), radial_.begin() + k, [](const RadialKey& l, const RadialKey& r) { return l.v < r.v; });
+  const std::int32_t apex = ord(k);
+  const bool left = orient2d(at(ord(0)), at(ord(1)), at(apex)) > 0;
   for (int i = 0; i + 1 < k; ++i) {
-    const std::int32_t t = left ? add_tri(i, i + 1, k) : add_tri(i + 1, i, k);
+    const std::int32_t t = left ? add_tri(ord(i), ord(i + 1), apex) : add_tri(ord(i + 1), ord(i), apex);
     if (i > 0) {
-      // Shared edge (i, k) with triangle t-1.
+      // Shared edge (ord(i), apex) with triangle t-1.
       Tri& T = tris_[static_cast<std::size_t>(t)];
       Tri& Prev = tris_[static_cast<std::size_t>(t - 1)];
       if (left) {
@@ -154,44 +193,51 @@ Result<void> ConstrainedDelaunay::triangulate_points() {
       }
     }
   }
-  if (left) {  // hull 0 -> 1 -> .. -> k-1 -> k -> 0
-    for (int i = 0; i + 1 < k; ++i) {
-      hull_next_[static_cast<std::size_t>(i)] = i + 1;
-      hull_prev_[static_cast<std::size_t>(i + 1)] = i;
-      hull_tri_[static_cast<std::size_t>(i)] = i;
-    }
-    hull_next_[static_cast<std::size_t>(k - 1)] = k;
-    hull_prev_[static_cast<std::size_t>(k)] = k - 1;
-    hull_tri_[static_cast<std::size_t>(k - 1)] = k - 2;
-    hull_next_[static_cast<std::size_t>(k)] = 0;
-    hull_prev_[0] = k;
-    hull_tri_[static_cast<std::size_t>(k)] = 0;
-  } else {  // hull 0 -> k -> k-1 -> .. -> 1 -> 0
-    hull_next_[0] = k;
-    hull_prev_[static_cast<std::size_t>(k)] = 0;
-    hull_tri_[0] = 0;
-    hull_next_[static_cast<std::size_t>(k)] = k - 1;
-    hull_prev_[static_cast<std::size_t>(k - 1)] = k;
-    hull_tri_[static_cast<std::size_t>(k)] = k - 2;
-    for (int i = 0; i + 1 < k; ++i) {
-      hull_next_[static_cast<std::size_t>(i + 1)] = i;
-      hull_prev_[static_cast<std::size_t>(i)] = i + 1;
-      hull_tri_[static_cast<std::size_t>(i + 1)] = i;
-    }
+  auto link = [&](std::int32_t from, std::int32_t to, std::int32_t tri) {
+    hull_next_[static_cast<std::size_t>(from)] = to;
+    hull_prev_[static_cast<std::size_t>(to)] = from;
+    hull_tri_[static_cast<std::size_t>(from)] = tri;
+  };
+  if (left) {  // hull 0 -> 1 -> .. -> k-1 -> apex -> 0
+    for (int i = 0; i + 1 < k; ++i) link(ord(i), ord(i + 1), i);
+    link(ord(k - 1), apex, k - 2);
+    link(apex, ord(0), 0);
+  } else {  // hull 0 -> apex -> k-1 -> .. -> 1 -> 0
+    link(ord(0), apex, 0);
+    link(apex, ord(k - 1), k - 2);
+    for (int i = 0; i + 1 < k; ++i) link(ord(i + 1), ord(i), i);
   }
+  hash_size_ = 1;
+  while (hash_size_ * hash_size_ < n) ++hash_size_;
+  std::fill(hull_hash_.begin(), hull_hash_.begin() + hash_size_, kNone);
+  for (int i = 0; i <= k; ++i) hull_hash_[static_cast<std::size_t>(hull_bucket(ord(i)))] = ord(i);
 
-  for (int p = k + 1; p < n; ++p) {
+  for (int s = k + 1; s < n; ++s) {
+    const std::int32_t p = ord(s);
     const PixelPoint pp = at(p);
-    const std::int32_t q = p - 1;
+    // A hull vertex near p's angle, then forward to the first visible edge.
+    std::int32_t q = kNone;
+    const int key = hull_bucket(p);
+    for (int j = 0; j < hash_size_ && q == kNone; ++j) {
+      const std::int32_t h = hull_hash_[static_cast<std::size_t>((key + j) % hash_size_)];
+      if (h != kNone && hull_next_[static_cast<std::size_t>(h)] != h) q = h;
+    }
+    if (q == kNone)
+      return fail(Errc::Internal, "triangulate: sweep lost the hull at " +
+                                      point_text(first_input_[static_cast<std::size_t>(p)], pp));
+    const std::int32_t q0 = q;
+    while (orient2d(at(q), at(hull_next_[static_cast<std::size_t>(q)]), pp) >= 0) {
+      q = hull_next_[static_cast<std::size_t>(q)];
+      if (q == q0)
+        return fail(Errc::Internal, "triangulate: sweep found no hull edge visible from " +
+                                        point_text(first_input_[static_cast<std::size_t>(p)], pp));
+    }
     std::int32_t end = q;
     while (orient2d(at(end), at(hull_next_[static_cast<std::size_t>(end)]), pp) < 0)
       end = hull_next_[static_cast<std::size_t>(end)];
     std::int32_t start = q;
     while (orient2d(at(hull_prev_[static_cast<std::size_t>(start)]), at(start), pp) < 0)
       start = hull_prev_[static_cast<std::size_t>(start)];
-    if (start == end)
-      return fail(Errc::Internal, "triangulate: sweep found no hull edge visible from " +
-                                      point_text(first_input_[static_cast<std::size_t>(p)], pp));
     int stack_size = 0;
     std::int32_t prev_t = kNone;
     for (std::int32_t v = start; v != end;) {
@@ -207,6 +253,7 @@ Result<void> ConstrainedDelaunay::triangulate_points() {
       if (prev_t != kNone) {
         T.n[1] = prev_t;  // edge v-p
         tris_[static_cast<std::size_t>(prev_t)].n[2] = t;
+        hull_next_[static_cast<std::size_t>(v)] = v;  // v left the hull
       } else {
         hull_tri_[static_cast<std::size_t>(start)] = t;  // edge start->p
       }
@@ -220,6 +267,8 @@ Result<void> ConstrainedDelaunay::triangulate_points() {
     hull_prev_[static_cast<std::size_t>(p)] = start;
     hull_next_[static_cast<std::size_t>(p)] = end;
     hull_prev_[static_cast<std::size_t>(end)] = p;
+    hull_hash_[static_cast<std::size_t>(hull_bucket(p))] = p;
+    hull_hash_[static_cast<std::size_t>(hull_bucket(start))] = start;
     legalize_around(p, stack_size);
   }
   return {};

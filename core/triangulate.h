@@ -102,6 +102,10 @@ class ConstrainedDelaunay {
   struct VertexPair {
     std::int32_t a, b;
   };
+  struct RadialKey {
+    std::int64_t dist2;  // squared distance from the sweep centre, doubled coordinates
+    std::int32_t v;
+  };
 
   Result<void> triangulate_points();
   Result<void> insert_constraint(std::int32_t a, std::int32_t b, int constraint_index, CdtStats& stats);
@@ -109,6 +113,7 @@ class ConstrainedDelaunay {
   std::int32_t add_tri(std::int32_t a, std::int32_t b, std::int32_t c);
   void flip(std::int32_t t, int i);
   void legalize_around(std::int32_t p, int stack_size);
+  int hull_bucket(std::int32_t v) const;
   bool find_edge(std::int32_t a, std::int32_t b, std::int32_t& tri, int& index) const;
   void mark_constraint(std::int32_t tri, int index);
   int index_of(std::int32_t tri, std::int32_t vertex) const;
@@ -124,7 +129,9 @@ class ConstrainedDelaunay {
   std::vector<std::int32_t> first_input_;  // unique vertex -> input index
   std::vector<PixelPoint> pts_;            // unique vertices, sorted by (x, y)
   std::vector<std::int32_t> vtri_;         // a triangle incident to each vertex
+  std::vector<RadialKey> radial_;          // insertion order of the sweep
   std::vector<std::int32_t> hull_next_, hull_prev_, hull_tri_;
+  std::vector<std::int32_t> hull_hash_;    // pseudo-angle bucket -> a (possibly former) hull vertex
   std::vector<Tri> tris_;
   std::vector<std::int32_t> stack_;
   std::vector<VertexPair> crossing_;
@@ -133,6 +140,8 @@ class ConstrainedDelaunay {
   std::vector<std::int32_t> deque_;
   std::vector<CdtTriangle> out_;
 
+  int hash_size_ = 0;
+  std::int64_t centre2_x_ = 0, centre2_y_ = 0;  // sweep centre, doubled coordinates
   int n_input_ = 0;
   int n_unique_ = 0;
   int n_tris_ = 0;
