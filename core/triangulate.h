@@ -88,7 +88,8 @@ class ConstrainedDelaunay {
   std::span<const CdtTriangle> triangles() const { return {out_.data(), static_cast<std::size_t>(n_out_)}; }
 
   // The index `input_index` was merged into (itself unless it duplicates an
-  // earlier point). Valid after a successful build().
+  // earlier point). Valid after a successful build(); an index out of range
+  // is returned unchanged.
   std::int32_t representative(std::int32_t input_index) const;
 
   const CdtCapacity& capacity() const { return capacity_; }

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <map>
 #include <new>
 #include <random>
@@ -291,6 +292,12 @@ TEST(CdtOracle, PolygonsWithHolesKeepTheEvenOddInteriorLikeCgal) {
               attempts, sum.triangles, sum.interior);
 }
 
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
 // A silhouette-sized input: ~18k samples inside a 1500-point outer contour
 // with a 500-point hole, i.e. ~20k points and 2k constraint edges.
 Case silhouette_case() {
@@ -333,42 +340,49 @@ TEST(CdtOracle, BuildAllocatesNothingAndPrintsItsTime) {
   ASSERT_TRUE(cdt.build(c.pts, c.cons));  // warm-up
 
   const long before = g_allocations;
-  double best_ms = 1e9;
+  double best_ms = 1e9, best_cpu_ms = 1e9;
   CdtStats stats;
   int kept = 0;
   for (int run = 0; run < 5; ++run) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu_ms();
     auto r = cdt.build(c.pts, c.cons);
     kept = cdt.keep_interior();
+    const double c1 = thread_cpu_ms();
     const auto t1 = std::chrono::steady_clock::now();
     if (!r) break;
     stats = *r;
     best_ms = std::min(best_ms, std::chrono::duration<double, std::milli>(t1 - t0).count());
+    best_cpu_ms = std::min(best_cpu_ms, c1 - c0);
   }
   const long allocations = g_allocations - before;
   EXPECT_EQ(allocations, 0) << "build() + keep_interior() must not allocate";
   ASSERT_GT(stats.unique_points, 19900) << "the samples were meant to be distinct";
 
-  double cgal_ms = 1e9;
+  double cgal_ms = 1e9, cgal_cpu_ms = 1e9;
   std::size_t cgal_faces = 0;
   for (int run = 0; run < 3; ++run) {
     std::vector<K::Point_2> points;
     for (const PixelPoint& p : c.pts) points.emplace_back(p.x, p.y);
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu_ms();
     Cgal ref;
     ref.insert(points.begin(), points.end());
     for (const ConstraintEdge& e : c.cons) ref.insert_constraint(points[e.a], points[e.b]);
+    const double c1 = thread_cpu_ms();
     const auto t1 = std::chrono::steady_clock::now();
     cgal_faces = ref.number_of_faces();
     cgal_ms = std::min(cgal_ms, std::chrono::duration<double, std::milli>(t1 - t0).count());
+    cgal_cpu_ms = std::min(cgal_cpu_ms, c1 - c0);
   }
   ConstrainedDelaunay check(limits);
   ASSERT_TRUE(check.build(c.pts, c.cons));
   EXPECT_EQ(check.triangles().size(), cgal_faces);
-  std::printf("silhouette-sized: %zu points (%d distinct), %zu constraints: ours %.2f ms best of 5 (build + keep_interior, "
-              "%d flips, %zu hull triangles, %d kept), CGAL CDT %.2f ms; %ld allocations in our runs\n",
-              c.pts.size(), stats.unique_points, c.cons.size(), best_ms, stats.flips, check.triangles().size(), kept, cgal_ms,
-              allocations);
+  std::printf("silhouette-sized: %zu points (%d distinct), %zu constraints: ours %.2f ms wall / %.2f ms CPU best of "
+              "5 (build + keep_interior, %d flips, %zu hull triangles, %d kept), CGAL CDT %.2f ms wall / %.2f ms CPU; "
+              "%ld allocations in our runs\n",
+              c.pts.size(), stats.unique_points, c.cons.size(), best_ms, best_cpu_ms, stats.flips,
+              check.triangles().size(), kept, cgal_ms, cgal_cpu_ms, allocations);
 }
 
 }  // namespace
