@@ -103,6 +103,7 @@ struct Intrinsics {
   // True when focal lengths are finite and positive, the centre finite and
   // the size positive.
   bool valid() const noexcept;
+  friend bool operator==(const Intrinsics&, const Intrinsics&) = default;
 };
 
 // How colour relates to depth: either the same pixel grid (registered), or a
@@ -111,6 +112,7 @@ struct Registration {
   bool registered = true;
   std::array<double, 9> rotation{1, 0, 0, 0, 1, 0, 0, 0, 1};
   std::array<double, 3> translation_m{0, 0, 0};
+  friend bool operator==(const Registration&, const Registration&) = default;
 };
 
 // One depth frame with its capture metadata (timestamps monotonic, microseconds).

@@ -15,6 +15,7 @@ struct Limits {
   int max_triangles = 120000;      // core.limits.max_triangles, mesh faces (including filled holes)
   int max_loop_vertices = 2000;    // core.limits.max_loop_vertices, vertices of one hole loop
   int max_holes = 16;              // core.limits.max_holes, hole loops filled in one capture
+  friend bool operator==(const Limits&, const Limits&) = default;
 };
 
 }  // namespace boothscan::core
