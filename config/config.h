@@ -51,7 +51,7 @@ struct CameraConfig {
   // fx, fy, cx, cy in pixels from [camera.*.intrinsics]; width/height always
   // equal the camera's width/height. fx = fy = 0 means unset, allowed only with
   // replay (the recording carries its own).
-  core::Intrinsics intrinsics;
+  core::Intrinsics intrinsics{0, 0, 0, 0, 640, 480, {}};
   int buffers = 4;          // V4L2 mmap buffers, 2..32
   int timeout_ms = 2000;    // a frame not arriving within this is a device error, 10..60000
 

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <string>
 
@@ -110,38 +111,8 @@ std::string_view trim(std::string_view text) {
   return text.substr(first, last - first + 1);
 }
 
-}  // namespace
-
-Result<Config> parse_config(std::string_view text, std::string_view source_name,
-                            const std::filesystem::path& base_dir) {
-  auto root = parse_toml(text, source_name);
-  if (!root) return std::unexpected(root.error());
-  return Reader(source_name, base_dir).read(*root);
-}
-
-Result<Config> load_config(const std::filesystem::path& path) {
-  const std::string name = path.string();
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status))
-    return fail(Errc::Io, name + ": cannot read: " + (ec ? ec.message() : std::string("no such file")));
-  if (!std::filesystem::is_regular_file(status)) return fail(Errc::Io, name + ": cannot read: not a regular file");
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > kMaxFileBytes)
-    return fail(Errc::InvalidInput, name + ": " + std::to_string(size) + " bytes; a configuration file is at most " +
-                                        std::to_string(kMaxFileBytes) + " bytes");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail(Errc::Io, name + ": cannot read: " + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return fail(Errc::Io, name + ": cannot read: " + std::strerror(errno));
-
-  std::filesystem::path base = std::filesystem::absolute(path, ec).parent_path();
-  if (ec) base = path.parent_path();
-  return parse_config(text.str(), name, base.lexically_normal());
-}
-
-Result<void> apply_override(Config& config, std::string_view assignment) {
+// Reads one "key=value" into `next` without the cross-key checks; returns the key.
+Result<std::string> read_override(Config& next, std::string_view assignment) {
   const std::string prefix = "override '" + std::string(assignment) + "'";
   const auto eq = assignment.find('=');
   if (eq == std::string_view::npos)
@@ -186,12 +157,67 @@ Result<void> apply_override(Config& config, std::string_view assignment) {
   std::error_code ec;
   std::filesystem::path cwd = std::filesystem::current_path(ec);
   if (ec) cwd.clear();
-  Config next = config;
-  if (auto ok = field->read(next, *value, {prefix + ": " + key, cwd}); !ok) return ok;
+  if (auto ok = field->read(next, *value, {prefix + ": " + key, cwd}); !ok) return std::unexpected(ok.error());
   if (std::string_view(key).starts_with(kExtrinsicsPrefix)) next.registration.registered = false;
+  return key;
+}
+
+}  // namespace
+
+Result<Config> parse_config(std::string_view text, std::string_view source_name,
+                            const std::filesystem::path& base_dir) {
+  auto root = parse_toml(text, source_name);
+  if (!root) return std::unexpected(root.error());
+  return Reader(source_name, base_dir).read(*root);
+}
+
+Result<Config> load_config(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status))
+    return fail(Errc::Io, name + ": cannot read: " + (ec ? ec.message() : std::string("no such file")));
+  if (!std::filesystem::is_regular_file(status)) return fail(Errc::Io, name + ": cannot read: not a regular file");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxFileBytes)
+    return fail(Errc::InvalidInput, name + ": " + std::to_string(size) + " bytes; a configuration file is at most " +
+                                        std::to_string(kMaxFileBytes) + " bytes");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return fail(Errc::Io, name + ": cannot read: " + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return fail(Errc::Io, name + ": cannot read: " + std::strerror(errno));
+
+  std::filesystem::path base = std::filesystem::absolute(path, ec).parent_path();
+  if (ec) base = path.parent_path();
+  return parse_config(text.str(), name, base.lexically_normal());
+}
+
+Result<void> apply_override(Config& config, std::string_view assignment) {
+  const std::string prefix = "override '" + std::string(assignment) + "'";
+  Config next = config;
+  if (auto key = read_override(next, assignment); !key) return std::unexpected(key.error());
   schema::normalise(next);
   if (auto ok = schema::check(next, [&](std::string_view k) { return prefix + ": " + std::string(k); }); !ok)
     return ok;
+  config = std::move(next);
+  return {};
+}
+
+Result<void> apply_overrides(Config& config, std::span<const std::string> assignments) {
+  Config next = config;
+  std::map<std::string, std::string, std::less<>> origin;  // key -> its assignment
+  for (const std::string& assignment : assignments) {
+    auto key = read_override(next, assignment);
+    if (!key) return std::unexpected(key.error());
+    origin[*key] = assignment;
+  }
+  schema::normalise(next);
+  auto where = [&](std::string_view k) {
+    const auto it = origin.find(k);
+    return (it == origin.end() ? std::string("overrides") : "override '" + it->second + "'") + ": " + std::string(k);
+  };
+  if (auto ok = schema::check(next, where); !ok) return ok;
   config = std::move(next);
   return {};
 }

@@ -11,6 +11,8 @@
 #pragma once
 
 #include <filesystem>
+#include <span>
+#include <string>
 #include <string_view>
 
 #include "config/config.h"
@@ -39,6 +41,11 @@ core::Result<Config> parse_config(std::string_view text, std::string_view source
 // relative paths are resolved against the current directory. On error `config`
 // is unchanged and the message starts "override 'ring.frames=0': ...".
 core::Result<void> apply_override(Config& config, std::string_view assignment);
+
+// Applies several overrides in order and checks the cross-key rules once at
+// the end, so keys that depend on each other can be set together
+// ("trigger.gpio_chip=gpiochip0", "trigger.gpio_line=17"). All or nothing.
+core::Result<void> apply_overrides(Config& config, std::span<const std::string> assignments);
 
 // Rejects a configuration file that group or others may write (the daemon
 // runs trigger hooks from it): "<path>: mode 0664 lets group or others change
