@@ -99,8 +99,11 @@ Result<toml::table> parse_toml(std::string_view text, std::string_view source_na
   try {
     return toml::parse(text, source_name);
   } catch (const toml::parse_error& error) {
-    return fail(Errc::InvalidInput,
-                position(source_name, error.source()) + ": " + std::string(error.description()));
+    std::string message = position(source_name, error.source()) + ": " + std::string(error.description());
+    // The one TOML rule people trip over here: permission bits in C notation.
+    if (message.find("leading zero") != std::string::npos)
+      message += " (write permission bits as a TOML octal literal, e.g. mode = 0o660)";
+    return fail(Errc::InvalidInput, std::move(message));
   }
 }
 

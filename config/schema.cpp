@@ -38,7 +38,11 @@ std::unexpected<core::Error> wrong_type(const ReadContext& ctx, std::string_view
               ctx.where + ": expected " + std::string(expected) + ", got " + std::string(type_name(value)));
 }
 
+// Shortest text reading back to `value`; whole numbers without an exponent
+// ("100000", not "1e+05"), so messages show ranges as written in the docs.
 std::string number_text(double value) {
+  if (std::isfinite(value) && value == std::trunc(value) && std::abs(value) < 1e15)
+    return std::to_string(static_cast<long long>(value));
   char buf[64];
   auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);
   return ec == std::errc{} ? std::string(buf, end) : std::string("?");

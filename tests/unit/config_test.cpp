@@ -220,6 +220,9 @@ TEST(ConfigErrors, RealCameraNeedsIntrinsicsAndADevicePath) {
 TEST(ConfigErrors, TomlSyntaxErrorNamesLineAndColumn) {
   const std::string message = error_of("[ring]\nframes = = 3\n");
   EXPECT_EQ(message.rfind("t.toml:2:", 0), 0u) << message;
+  const std::string octal = error_of("[control]\nmode = 0660\n");
+  EXPECT_EQ(octal.rfind("t.toml:2:", 0), 0u) << octal;
+  EXPECT_NE(octal.find("mode = 0o660"), std::string::npos) << "no hint for C-style octal: " << octal;
 }
 
 TEST(ConfigErrors, MissingFileIsIoNamingThePath) {
