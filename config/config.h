@@ -6,6 +6,10 @@
 // `camera.depth.intrinsics.fx` is Config::camera.depth.intrinsics.fx, and so on.
 // Paths are stored resolved: a relative path in a file is taken relative to
 // that file's directory (see load.h).
+//
+// Config{} alone does not pass validation: its cameras are V4L2 devices, which
+// need calibrated intrinsics (camera.*.intrinsics.fx/fy); the example file
+// selects the replay backend instead.
 #pragma once
 
 #include <filesystem>
