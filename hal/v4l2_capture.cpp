@@ -13,6 +13,8 @@
 #include <ctime>
 #include <utility>
 
+#include "hal/clock.h"
+
 namespace boothscan::hal {
 namespace {
 
@@ -30,12 +32,6 @@ std::string errno_text(int err) { return std::strerror(err); }
 std::string fourcc_str(std::uint32_t fourcc) { return fourcc_text(fourcc).text; }
 
 }  // namespace
-
-std::int64_t monotonic_now_us() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
-}
 
 V4L2Capture::V4L2Capture(V4L2DeviceParams params) : params_(std::move(params)) {}
 

@@ -116,7 +116,4 @@ class V4L2Capture {
   std::string last_error_;
 };
 
-// Monotonic clock in microseconds, as every hal timestamp.
-std::int64_t monotonic_now_us() noexcept;
-
 }  // namespace boothscan::hal
