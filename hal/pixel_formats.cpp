@@ -179,6 +179,21 @@ FrameStatus convert_color(ColorPixelFormat format, std::span<const std::uint8_t>
   return FrameStatus::Ok;
 }
 
+FrameStatus convert_nv12(std::span<const std::uint8_t> y_plane, std::span<const std::uint8_t> uv_plane,
+                         FrameLayout layout, core::ColorMutView out) noexcept {
+  const std::ptrdiff_t min_row = 2 * ((static_cast<std::ptrdiff_t>(layout.width) + 1) / 2);
+  if (out.data == nullptr || !layout_ok(y_plane, layout, min_row, out.width, out.height)) return FrameStatus::BadFrame;
+  const FrameLayout chroma{layout.width, (layout.height + 1) / 2, layout.stride_bytes};
+  if (!layout_ok(uv_plane, chroma, min_row, out.width, (out.height + 1) / 2)) return FrameStatus::BadFrame;
+  for (int y = 0; y < layout.height; ++y) {
+    const std::uint8_t* luma = y_plane.data() + static_cast<std::ptrdiff_t>(y) * layout.stride_bytes;
+    const std::uint8_t* uv = uv_plane.data() + static_cast<std::ptrdiff_t>(y / 2) * layout.stride_bytes;
+    core::Bgr8* dst = out.row(y);
+    for (int x = 0; x < layout.width; ++x) dst[x] = yuv_to_bgr(luma[x], uv[x & ~1], uv[(x & ~1) + 1]);
+  }
+  return FrameStatus::Ok;
+}
+
 MjpegDecoder::MjpegDecoder() noexcept : handle_(tjInitDecompress()) {}
 
 MjpegDecoder::~MjpegDecoder() {

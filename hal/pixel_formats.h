@@ -84,6 +84,15 @@ FrameStatus convert_depth(DepthFormat format, std::span<const std::uint8_t> byte
 FrameStatus convert_color(ColorPixelFormat format, std::span<const std::uint8_t> bytes, FrameLayout layout,
                           core::ColorMutView out) noexcept;
 
+// NV12 (libcamera's usual CSI output): a Y plane of `height` rows, then an
+// interleaved Cb Cr plane of ceil(height/2) rows, both with
+// layout.stride_bytes per row (>= 2*ceil(width/2)); each chroma pair serves a
+// 2x2 block. Same BT.601 limited-range arithmetic as YUYV. The planes may be
+// separate spans (separate dma-bufs or offsets in one). BadFrame when either
+// plane is shorter than stride * its rows.
+FrameStatus convert_nv12(std::span<const std::uint8_t> y_plane, std::span<const std::uint8_t> uv_plane,
+                         FrameLayout layout, core::ColorMutView out) noexcept;
+
 // MJPG through libturbojpeg. The decompressor handle is created once, in the
 // constructor (valid() is false if that failed); decode() allocates nothing
 // of ours (libjpeg's own per-image pools aside). Frames of UVC cameras that

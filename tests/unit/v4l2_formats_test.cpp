@@ -251,6 +251,33 @@ TEST(ColorFormats, EveryRowFormatRefusesTruncatedBuffersAndShortStrides) {
   EXPECT_EQ(convert_color(ColorPixelFormat::Mjpg, any, layout(2, 2, 8), out.view()), FrameStatus::Unsupported);
 }
 
+TEST(Nv12, SharesEachChromaPairAcrossATwoByTwoBlock) {
+  // 3x3 image, stride 5: Y rows, then 2 chroma rows (U V U V pad).
+  const Bytes y_plane = with_padding({{16, 235, 16}, {235, 16, 235}, {81, 81, 81}}, 2);
+  // Block (0,0): neutral; block (2,0): neutral; block (0,2) and (2,2): red chroma.
+  const Bytes uv_plane = with_padding({{128, 128, 128, 128}, {90, 240, 90, 240}}, 1);
+  ColorOut out(3, 3);
+  ASSERT_EQ(convert_nv12(y_plane, uv_plane, layout(3, 3, 5), out.view()), FrameStatus::Ok);
+  EXPECT_EQ(out.at(0, 0), (core::Bgr8{0, 0, 0}));
+  EXPECT_EQ(out.at(1, 0), (core::Bgr8{255, 255, 255}));
+  EXPECT_EQ(out.at(0, 1), (core::Bgr8{255, 255, 255}));
+  EXPECT_EQ(out.at(2, 1), (core::Bgr8{255, 255, 255})) << "odd last column uses the last pair";
+  EXPECT_EQ(out.at(0, 2), (core::Bgr8{0, 0, 255}));
+  EXPECT_EQ(out.at(2, 2), (core::Bgr8{0, 0, 255}));
+  EXPECT_EQ(out.pixels[3], (core::Bgr8{0xAA, 0xBB, 0xCC}));
+}
+
+TEST(Nv12, RefusesAShortChromaPlaneOrStride) {
+  const Bytes y_plane(4 * 4, 100), uv_plane(4 * 2, 128);
+  ColorOut out(4, 4);
+  EXPECT_EQ(convert_nv12(y_plane, uv_plane, layout(4, 4, 4), out.view()), FrameStatus::Ok);
+  const Bytes short_uv(4 * 2 - 1, 128);
+  EXPECT_EQ(convert_nv12(y_plane, short_uv, layout(4, 4, 4), out.view()), FrameStatus::BadFrame);
+  const Bytes short_y(4 * 4 - 1, 100);
+  EXPECT_EQ(convert_nv12(short_y, uv_plane, layout(4, 4, 4), out.view()), FrameStatus::BadFrame);
+  EXPECT_EQ(convert_nv12(y_plane, uv_plane, layout(4, 4, 3), out.view()), FrameStatus::BadFrame);
+}
+
 // A JPEG of a w x h BGR image, made with libturbojpeg (test-only encoder).
 Bytes encode_jpeg(const std::vector<core::Bgr8>& bgr, int w, int h) {
   tjhandle enc = tjInitCompress();
