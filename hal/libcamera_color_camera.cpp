@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "hal/capture_health.h"
 #include "hal/clock.h"
 #include "hal/pixel_formats.h"
 
@@ -86,11 +87,7 @@ struct LibcameraColorCamera::Impl {
   std::atomic<bool> disconnected{false};
   bool lost = false;
 
-  bool have_sequence = false;
-  std::uint32_t last_sequence = 0;
-  std::int64_t last_frame_us = 0;
-  bool stall_reported = false;
-  CameraStats stats;
+  CaptureHealth health;
   std::string last_error;
 
   void on_complete(lc::Request* request) {
@@ -340,8 +337,7 @@ core::Result<void> LibcameraColorCamera::open() {
   m.camera->disconnected.connect(&m, &Impl::on_disconnected);
   m.lost = false;
   m.disconnected = false;
-  m.stats = {};
-  m.have_sequence = false;
+  m.health = CaptureHealth(p.stall_timeout_ms);
   m.last_error.clear();
   return {};
 }
@@ -361,9 +357,7 @@ core::Result<void> LibcameraColorCamera::start() {
       return core::fail(core::Errc::Device, m.name + ": queueRequest: " + std::strerror(-r));
     }
   }
-  m.last_frame_us = monotonic_now_us();
-  m.stall_reported = false;
-  m.have_sequence = false;
+  m.health.started(monotonic_now_us());
   return {};
 }
 
@@ -372,6 +366,7 @@ void LibcameraColorCamera::stop() {
   if (!m.camera || !m.started) return;
   m.camera->stop();  // cancels what is in flight; cancelled requests are not queued in the ring
   m.started = false;
+  m.health.stopped();
   {
     std::lock_guard<std::mutex> lock(m.mutex);
     m.head = m.size = 0;
@@ -392,15 +387,13 @@ int LibcameraColorCamera::fd() const noexcept { return impl_->event_fd; }
 
 FrameStatus LibcameraColorCamera::check_stall(std::int64_t now_us) noexcept {
   Impl& m = *impl_;
-  if (!m.started || m.stall_reported) return FrameStatus::Ok;
-  if (now_us - m.last_frame_us < static_cast<std::int64_t>(m.params.stall_timeout_ms) * 1000) return FrameStatus::Ok;
-  m.stall_reported = true;
-  ++m.stats.stalls;
-  m.last_error = m.name + ": no frame for " + std::to_string((now_us - m.last_frame_us) / 1000) + " ms";
-  return FrameStatus::Timeout;
+  const FrameStatus status = m.health.check_stall(now_us);
+  if (status == FrameStatus::Timeout)
+    m.last_error = m.name + ": no frame for " + std::to_string(m.health.silent_ms(now_us)) + " ms";
+  return status;
 }
 
-CameraStats LibcameraColorCamera::stats() const noexcept { return impl_->stats; }
+CameraStats LibcameraColorCamera::stats() const noexcept { return impl_->health.stats(); }
 std::string_view LibcameraColorCamera::last_error() const noexcept { return impl_->last_error; }
 std::string_view LibcameraColorCamera::name() const noexcept { return impl_->name; }
 
@@ -417,8 +410,6 @@ FrameStatus LibcameraColorCamera::read(core::ColorFrame& into) noexcept {
   lc::Request* request = m.pop();
   if (request == nullptr) return FrameStatus::Again;
   const std::int64_t now = monotonic_now_us();
-  m.last_frame_us = now;
-  m.stall_reported = false;
 
   const lc::FrameBuffer* fb = request->findBuffer(m.stream);
   FrameStatus status = FrameStatus::BadFrame;
@@ -427,9 +418,7 @@ FrameStatus LibcameraColorCamera::read(core::ColorFrame& into) noexcept {
   if (fb != nullptr) {
     const lc::FrameMetadata& meta = fb->metadata();
     sequence = meta.sequence;
-    if (m.have_sequence && sequence > m.last_sequence + 1) m.stats.dropped += sequence - m.last_sequence - 1;
-    m.have_sequence = true;
-    m.last_sequence = sequence;
+    m.health.frame_arrived(sequence, now);
     const auto sensor_us = static_cast<std::int64_t>(meta.timestamp / 1000);
     if (std::llabs(sensor_us - now) <= kClockSanity_us) t_us = sensor_us;
     if (meta.status == lc::FrameMetadata::FrameSuccess) {
@@ -444,13 +433,13 @@ FrameStatus LibcameraColorCamera::read(core::ColorFrame& into) noexcept {
     return FrameStatus::NoDevice;
   }
   if (status == FrameStatus::BadFrame) {
-    ++m.stats.bad_frames;
+    m.health.frame_bad();
     m.last_error = m.name + ": bad frame (sequence " + std::to_string(sequence) + ")";
   }
   if (status != FrameStatus::Ok) return status;
   into.t_us = t_us;
   into.sequence = sequence;
-  ++m.stats.frames;
+  m.health.frame_ok();
   return FrameStatus::Ok;
 }
 

@@ -33,7 +33,8 @@ std::string fourcc_str(std::uint32_t fourcc) { return fourcc_text(fourcc).text; 
 
 }  // namespace
 
-V4L2Capture::V4L2Capture(V4L2DeviceParams params) : params_(std::move(params)) {}
+V4L2Capture::V4L2Capture(V4L2DeviceParams params)
+    : params_(std::move(params)), health_(params_.stall_timeout_ms) {}
 
 V4L2Capture::~V4L2Capture() { close(); }
 
@@ -90,8 +91,7 @@ core::Result<void> V4L2Capture::open(std::uint32_t fourcc) {
     return r;
   }
   lost_ = false;
-  have_sequence_ = false;
-  stats_ = {};
+  health_.reset_stats();
   last_error_.clear();
   return {};
 }
@@ -275,9 +275,7 @@ core::Result<void> V4L2Capture::start() {
     return core::fail(core::Errc::Device, dev + ": VIDIOC_STREAMON: " + errno_text(err));
   }
   streaming_ = true;
-  stall_reported_ = false;
-  have_sequence_ = false;  // the driver restarts its count after STREAMON
-  last_frame_us_ = monotonic_now_us();
+  health_.started(monotonic_now_us());
   return {};
 }
 
@@ -286,6 +284,7 @@ void V4L2Capture::stop() noexcept {
   int type = static_cast<int>(buf_type_);
   xioctl(fd_, VIDIOC_STREAMOFF, &type);  // also dequeues every buffer; failure after loss is expected
   streaming_ = false;
+  health_.stopped();
 }
 
 void V4L2Capture::close() noexcept {
@@ -308,6 +307,7 @@ void V4L2Capture::close() noexcept {
 FrameStatus V4L2Capture::lost(const char* what, int err) noexcept {
   lost_ = true;
   streaming_ = false;
+  health_.stopped();
   last_error_ = params_.device + ": device lost (" + what + ": " + errno_text(err) + ")";
   return FrameStatus::NoDevice;
 }
@@ -335,12 +335,7 @@ FrameStatus V4L2Capture::dequeue(CapturedBuffer& out) noexcept {
     return lost("VIDIOC_DQBUF", err);
   }
   const std::int64_t now = monotonic_now_us();
-  last_frame_us_ = now;
-  stall_reported_ = false;
-
-  if (have_sequence_ && buf.sequence > last_sequence_ + 1) stats_.dropped += buf.sequence - last_sequence_ - 1;
-  have_sequence_ = true;
-  last_sequence_ = buf.sequence;
+  health_.frame_arrived(buf.sequence, now);
 
   out.index = static_cast<int>(buf.index);
   out.sequence = buf.sequence;
@@ -380,16 +375,14 @@ FrameStatus V4L2Capture::requeue(const CapturedBuffer& buffer) noexcept {
 }
 
 FrameStatus V4L2Capture::check_stall(std::int64_t now_us) noexcept {
-  if (!streaming_ || stall_reported_) return FrameStatus::Ok;
-  if (now_us - last_frame_us_ < static_cast<std::int64_t>(params_.stall_timeout_ms) * 1000) return FrameStatus::Ok;
-  stall_reported_ = true;
-  ++stats_.stalls;
-  last_error_ = params_.device + ": no frame for " + std::to_string((now_us - last_frame_us_) / 1000) + " ms";
-  return FrameStatus::Timeout;
+  const FrameStatus status = health_.check_stall(now_us);
+  if (status == FrameStatus::Timeout)
+    last_error_ = params_.device + ": no frame for " + std::to_string(health_.silent_ms(now_us)) + " ms";
+  return status;
 }
 
 void V4L2Capture::count_bad_frame(const char* why) noexcept {
-  ++stats_.bad_frames;
+  health_.frame_bad();
   // Assigning may allocate on the first bad frame only (capacity is kept).
   last_error_.assign(params_.device);
   last_error_.append(": bad frame: ");

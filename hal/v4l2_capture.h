@@ -32,6 +32,7 @@
 
 #include "core/error.h"
 #include "hal/camera.h"
+#include "hal/capture_health.h"
 #include "hal/pixel_formats.h"
 
 namespace boothscan::hal {
@@ -79,9 +80,9 @@ class V4L2Capture {
 
   // Records a converter's verdict in the counters / last_error (for BadFrame).
   void count_bad_frame(const char* why) noexcept;
-  void count_frame() noexcept { ++stats_.frames; }
+  void count_frame() noexcept { health_.frame_ok(); }
 
-  const CameraStats& stats() const noexcept { return stats_; }
+  const CameraStats& stats() const noexcept { return health_.stats(); }
   const std::string& last_error() const noexcept { return last_error_; }
   const std::string& device() const noexcept { return params_.device; }
   const V4L2DeviceParams& params() const noexcept { return params_; }
@@ -108,11 +109,7 @@ class V4L2Capture {
   std::size_t sizeimage_ = 0;
   Mapping maps_[32];
   int buffer_count_ = 0;
-  bool have_sequence_ = false;
-  std::uint32_t last_sequence_ = 0;
-  std::int64_t last_frame_us_ = 0;
-  bool stall_reported_ = false;
-  CameraStats stats_;
+  CaptureHealth health_;
   std::string last_error_;
 };
 
