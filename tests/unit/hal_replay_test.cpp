@@ -187,3 +187,44 @@ TEST(ReplayCamera, AMissingRecordingIsAnIoErrorNamingIt) {
 
 }  // namespace
 }  // namespace boothscan::hal
+
+#include "hal/camera_factory.h"
+
+namespace boothscan::hal {
+namespace {
+
+TEST(CameraFactory, ReplayForBothStreamsSharesOneClock) {
+  test::TempDir dir("replay");
+  write_recording(dir.path(), 33'333);
+  CameraSetup setup;
+  setup.replay = {.dir = dir.path(), .realtime = false};
+  auto cams = make_cameras(setup);
+  ASSERT_TRUE(cams.has_value()) << cams.error().message;
+  ASSERT_TRUE(cams->depth->open().has_value());
+  ASSERT_TRUE(cams->color->open().has_value());
+  ASSERT_TRUE(cams->depth->start().has_value());
+  ASSERT_TRUE(cams->color->start().has_value());
+  core::DepthFrame d = depth_slot();
+  core::ColorFrame c = color_slot();
+  ASSERT_EQ(cams->depth->read(d), FrameStatus::Ok);
+  ASSERT_EQ(cams->color->read(c), FrameStatus::Ok);
+  EXPECT_EQ(d.t_us, c.t_us) << "frame 0 of both streams on one clock";
+  EXPECT_EQ(cams->depth->name(), dir.path().string());
+}
+
+TEST(CameraFactory, V4L2BackendsAreBuiltUnopened) {
+  CameraSetup setup;
+  setup.depth_backend = DepthBackend::V4L2;
+  setup.color_backend = ColorBackend::V4L2;
+  setup.v4l2_depth.device.device = "/dev/boothscan-no-such-depth";
+  auto cams = make_cameras(setup);
+  ASSERT_TRUE(cams.has_value());
+  EXPECT_EQ(cams->depth->fd(), -1);
+  EXPECT_EQ(cams->depth->name(), "/dev/boothscan-no-such-depth");
+  const auto r = cams->depth->open();
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().code, core::Errc::Io);
+}
+
+}  // namespace
+}  // namespace boothscan::hal
