@@ -77,11 +77,11 @@ PairEvent FramePairer::next() noexcept {
   return out;
 }
 
-// Looks only at the oldest pending frame of each stream, D and C. Because each
-// stream is in time order, the only frames that can be nearer to D than C is
-// are later colours, and nearer to C than D is are later depths; the earlier
-// of D and C can be compared with its successor only, the later one needs
-// nothing (every later frame of the other stream is further away).
+// Looks only at the oldest pending frame of each stream, D and C. Each stream
+// is in time order, so a frame nearer to D than C can only be a later colour,
+// and one nearer to C than D only a later depth. Whichever of D and C is
+// earlier is compared with its stream's next frame; the later one needs no
+// check, as every later frame of the other stream is further from it.
 bool FramePairer::decide(PairEvent& out) noexcept {
   const std::int64_t tol = params_.tolerance_us;
   if (depth_.size == 0 && color_.size == 0) return false;
