@@ -22,12 +22,6 @@
 
 namespace boothscan::core {
 
-// An integer pixel position (x right, y down).
-struct PixelPoint {
-  std::int32_t x = 0, y = 0;
-  friend bool operator==(const PixelPoint&, const PixelPoint&) = default;
-};
-
 struct SampleParams {
   int min_block_px = 4;             // config: core.sample.min_block_px, >= 1
   int max_block_px = 32;            // config: core.sample.max_block_px, min * 2^k, <= 256

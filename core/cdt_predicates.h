@@ -13,15 +13,11 @@
 
 #include <cstdint>
 
+#include "core/frame.h"
+
 namespace boothscan::core {
 
 inline constexpr std::int32_t kMaxPixelCoordinate = 65535;
-
-struct PixelPoint {
-  std::int32_t x = 0;
-  std::int32_t y = 0;
-  friend bool operator==(const PixelPoint&, const PixelPoint&) = default;
-};
 
 // Twice the signed area of triangle abc: > 0, 0 (collinear), < 0. |value| < 2^33.
 inline std::int64_t orient2d(PixelPoint a, PixelPoint b, PixelPoint c) {

@@ -20,6 +20,12 @@ struct Bgr8 {
 };
 static_assert(sizeof(Bgr8) == 3, "Bgr8 must be packed for interop with CV_8UC3");
 
+// An integer pixel position (x right, y down).
+struct PixelPoint {
+  std::int32_t x = 0, y = 0;
+  friend bool operator==(const PixelPoint&, const PixelPoint&) = default;
+};
+
 // A window onto width x height pixels; row y starts at data + y * stride_bytes.
 // Pixel may be const-qualified for read-only views.
 template <class Pixel>
