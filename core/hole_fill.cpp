@@ -1,0 +1,390 @@
+#include "core/hole_fill.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+namespace boothscan::core {
+namespace {
+
+using Vec3 = OpenMesh::Vec3d;
+
+// Cosines closer than this count as the same angle, so that flat loops (all
+// dihedral angles ~0, equal up to rounding) are decided by area, as Liepa's
+// lexicographic order intends. 1e-5 is 0.26 degrees near 0 and far less at
+// larger angles.
+constexpr float kCosTolerance = 1e-5f;
+constexpr float kInvalid = -std::numeric_limits<float>::infinity();
+// A triangle with (nearly) collinear corners: worse than any real dihedral
+// angle (cos >= -1) but still usable when nothing else is.
+constexpr float kDegenerate = -2.f;
+
+bool better(float cos_a, float area_a, float cos_b, float area_b) {
+  if (cos_a > cos_b + kCosTolerance) return true;
+  if (cos_a < cos_b - kCosTolerance) return false;
+  return area_a < area_b;
+}
+
+std::string loop_name(std::uint16_t hole_id) { return "fill: hole " + std::to_string(hole_id); }
+
+// Interior angle at c of triangle (a, b, c).
+double angle_at(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 u = a - c, v = b - c;
+  return std::atan2(OpenMesh::cross(u, v).norm(), OpenMesh::dot(u, v));
+}
+
+}  // namespace
+
+HoleFiller::HoleFiller(const Limits& limits)
+    : max_loop_(std::max(3, std::min(limits.max_loop_vertices, 65535))),
+      max_new_vertices_(2 * std::max(3, limits.max_loop_vertices)),
+      max_faces_(limits.max_triangles) {
+  const auto n = static_cast<std::size_t>(max_loop_);
+  const std::size_t cells = n * (n - 1) / 2;
+  min_cos_.resize(cells);
+  area_.resize(cells);
+  split_.resize(cells);
+  forbidden_.resize((cells + 63) / 64);
+  outside_normal_.resize(n);
+  loop_index_.resize(n);
+  stack_.reserve(n);
+  triangles_.reserve(n);
+  sigma_loop_.resize(n);
+  const auto new_vertices = static_cast<std::size_t>(max_new_vertices_);
+  sigma_new_.reserve(new_vertices);
+  patch_.reserve(n + 2 * new_vertices);
+  // Thin-plate rows reach the 2-ring: ~(valence+1)^2 entries, 64 covers valence 7.
+  triplets_.reserve(new_vertices * 64);
+  rhs_.resize(static_cast<Eigen::Index>(new_vertices), 3);
+  solution_.resize(static_cast<Eigen::Index>(new_vertices), 3);
+}
+
+std::size_t HoleFiller::cell(int i, int k) const noexcept {
+  const auto si = static_cast<std::size_t>(i), n = static_cast<std::size_t>(n_);
+  return si * n - si * (si + 1) / 2 + static_cast<std::size_t>(k - i - 1);
+}
+
+float HoleFiller::sigma_of(Mesh::VertexHandle vh) const noexcept {
+  const auto idx = static_cast<std::size_t>(vh.idx());
+  if (idx >= base_vertex_) return sigma_new_[idx - base_vertex_];
+  const auto it = std::lower_bound(loop_index_.begin(), loop_index_.begin() + n_, std::pair<int, int>(vh.idx(), -1));
+  return it != loop_index_.begin() + n_ && it->first == vh.idx() ? sigma_loop_[static_cast<std::size_t>(it->second)]
+                                                                : 0.f;
+}
+
+Result<HoleFillStats> HoleFiller::fill(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, std::uint16_t hole_id,
+                                       const Intrinsics& intrinsics, const HoleFillParams& params) {
+  HoleFillStats stats;
+  const auto n = static_cast<std::int64_t>(loop.size());
+  if (n > max_loop_)
+    return fail(Errc::LimitExceeded, loop_name(hole_id) + ": loop of " + std::to_string(n) +
+                                         " vertices exceeds core.limits.max_loop_vertices (" +
+                                         std::to_string(max_loop_) + ")");
+  if (n < 3)
+    return fail(Errc::InvalidInput, loop_name(hole_id) + ": loop of " + std::to_string(n) + " vertices (at least 3)");
+  if (hole_id == 0) return fail(Errc::InvalidInput, "fill: hole id 0 is reserved for seen surface");
+  if (!intrinsics.valid()) return fail(Errc::InvalidInput, "fill: depth intrinsics are not valid");
+  if (params.fairing_order < 0 || params.fairing_order > 2 || !(params.density_alpha > 0) || params.relax_passes < 0)
+    return fail(Errc::InvalidInput, "fill: parameters out of range (fairing_order 0..2, density_alpha > 0)");
+  if (mesh.n_faces() + static_cast<std::size_t>(n - 2) > static_cast<std::size_t>(max_faces_))
+    return fail(Errc::LimitExceeded, loop_name(hole_id) + ": filling would exceed core.limits.max_triangles (" +
+                                         std::to_string(max_faces_) + ")");
+  for (std::int64_t i = 0; i < n; ++i) {
+    const auto a = loop[static_cast<std::size_t>(i)], b = loop[static_cast<std::size_t>((i + 1) % n)];
+    const bool valid = a.is_valid() && b.is_valid() && static_cast<std::size_t>(a.idx()) < mesh.n_vertices() &&
+                       static_cast<std::size_t>(b.idx()) < mesh.n_vertices();
+    const auto h = valid ? mesh.find_halfedge(a, b) : Mesh::HalfedgeHandle();
+    if (!h.is_valid() || !mesh.is_boundary(h))
+      return fail(Errc::InvalidInput, loop_name(hole_id) + ": loop vertices " + std::to_string(i) + " and " +
+                                          std::to_string((i + 1) % n) +
+                                          " are not joined by a boundary halfedge in loop order");
+  }
+
+  n_ = static_cast<int>(n);
+  base_vertex_ = mesh.n_vertices();
+  sigma_new_.clear();
+  patch_.clear();
+  if (auto r = triangulate(mesh, loop, stats); !r) return std::unexpected(std::move(r.error()));
+
+  for (const auto& t : triangles_) {
+    const auto fh = mesh.add_face(loop[static_cast<std::size_t>(t[0])], loop[static_cast<std::size_t>(t[1])],
+                                  loop[static_cast<std::size_t>(t[2])]);
+    if (!fh.is_valid())
+      return fail(Errc::Internal, loop_name(hole_id) + ": the mesh refused a triangle of the fill (loop not simple?)" +
+                                      "; the hole is partly filled");
+    mesh.data(fh).hole = hole_id;
+    patch_.push_back(fh);
+  }
+  stats.faces_added = static_cast<int>(patch_.size());
+
+  if (params.refine) refine(mesh, loop, hole_id, params, stats);
+  stats.vertices_added = static_cast<int>(mesh.n_vertices() - base_vertex_);
+  stats.faces_added = static_cast<int>(patch_.size());
+
+  Result<void> faired = fair(mesh, params.fairing_order);
+  for (std::size_t i = base_vertex_; i < mesh.n_vertices(); ++i) {
+    const Mesh::VertexHandle vh(static_cast<int>(i));
+    const auto& p = mesh.point(vh);
+    auto& data = mesh.data(vh);
+    data.kind = VertexKind::Filled;
+    data.occluder = 0;
+    if (p[2] > 0)
+      data.pixel = OpenMesh::Vec2f(static_cast<float>(intrinsics.fx * p[0] / p[2] + intrinsics.cx),
+                                   static_cast<float>(intrinsics.fy * p[1] / p[2] + intrinsics.cy));
+  }
+  if (!faired) return std::unexpected(std::move(faired.error()));
+  return stats;
+}
+
+Result<void> HoleFiller::triangulate(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, HoleFillStats& stats) {
+  const int n = n_;
+  auto at = [&](int i) -> const Vec3& { return mesh.point(loop[static_cast<std::size_t>(i)]); };
+
+  // Scale sigma of each loop vertex (Liepa §4): mean length of the edges it
+  // has before filling.
+  for (int i = 0; i < n; ++i) {
+    const auto vh = loop[static_cast<std::size_t>(i)];
+    double sum = 0;
+    int count = 0;
+    for (auto heh : mesh.voh_range(vh)) {
+      sum += mesh.calc_edge_length(heh);
+      ++count;
+    }
+    sigma_loop_[static_cast<std::size_t>(i)] = count ? static_cast<float>(sum / count) : 0.f;
+    loop_index_[static_cast<std::size_t>(i)] = {vh.idx(), i};
+    const auto h = mesh.find_halfedge(vh, loop[static_cast<std::size_t>((i + 1) % n)]);
+    const auto outside = mesh.face_handle(mesh.opposite_halfedge_handle(h));
+    outside_normal_[static_cast<std::size_t>(i)] = outside.is_valid() ? mesh.calc_face_normal(outside) : Vec3(0, 0, 0);
+  }
+  std::sort(loop_index_.begin(), loop_index_.begin() + n);
+
+  // A diagonal that is already an edge of the mesh (the loop touches itself
+  // through the surface) would make that edge non-manifold: forbid it.
+  const std::size_t cells = static_cast<std::size_t>(n) * static_cast<std::size_t>(n - 1) / 2;
+  std::fill(forbidden_.begin(), forbidden_.begin() + static_cast<std::ptrdiff_t>((cells + 63) / 64), 0);
+  auto forbid = [&](int i, int j) {
+    if (i > j) std::swap(i, j);
+    if (j - i == 1 || (i == 0 && j == n - 1)) return;
+    const auto c = cell(i, j);
+    forbidden_[c / 64] |= std::uint64_t{1} << (c % 64);
+  };
+  auto find_all = [&](int vidx, auto&& visit) {
+    auto it = std::lower_bound(loop_index_.begin(), loop_index_.begin() + n, std::pair<int, int>(vidx, -1));
+    for (; it != loop_index_.begin() + n && it->first == vidx; ++it) visit(it->second);
+  };
+  for (int i = 0; i < n; ++i) {
+    const auto vh = loop[static_cast<std::size_t>(i)];
+    find_all(vh.idx(), [&](int j) { if (j != i) forbid(i, j); });  // the loop passes this vertex twice
+    for (auto nb : mesh.vv_range(vh)) find_all(nb.idx(), [&](int j) { forbid(i, j); });
+  }
+  auto is_forbidden = [&](int i, int k) {
+    const auto c = cell(i, k);
+    return (forbidden_[c / 64] >> (c % 64)) & 1u;
+  };
+
+  // Unit normal of the triangle (i, split(i,k), k) a finished cell chose, or
+  // of the outside face for a loop edge; zero when there is none (degenerate).
+  auto cell_normal = [&](int i, int k) -> Vec3 {
+    if (k == i + 1) return outside_normal_[static_cast<std::size_t>(i)];
+    const int m = split_[cell(i, k)];
+    Vec3 nrm = OpenMesh::cross(at(m) - at(i), at(k) - at(i));
+    const double len = nrm.norm();
+    return len > 0 ? nrm / len : Vec3(0, 0, 0);
+  };
+  auto dihedral_cos = [](const Vec3& a, const Vec3& b) -> double {
+    // A missing neighbour (zero normal) constrains nothing.
+    if (b.sqrnorm() == 0) return 2.0;
+    return OpenMesh::dot(a, b);
+  };
+
+  for (int i = 0; i + 1 < n; ++i) {
+    min_cos_[cell(i, i + 1)] = 2.f;  // no triangle yet: no angle
+    area_[cell(i, i + 1)] = 0.f;
+  }
+  // Liepa's recurrence: W(i,k) = min over m of W(i,m) + W(m,k) + w(i,m,k),
+  // where "+" is max on the angle and sum on the area.
+  for (int gap = 2; gap < n; ++gap) {
+    for (int i = 0; i + gap < n; ++i) {
+      const int k = i + gap;
+      const auto c = cell(i, k);
+      const bool top = (i == 0 && k == n - 1);
+      float best_cos = kInvalid, best_area = std::numeric_limits<float>::infinity();
+      int best_m = -1;
+      if (top || !is_forbidden(i, k)) {
+        const Vec3& pi = at(i);
+        const Vec3& pk = at(k);
+        for (int m = i + 1; m < k; ++m) {
+          const auto c1 = cell(i, m), c2 = cell(m, k);
+          if (min_cos_[c1] == kInvalid || min_cos_[c2] == kInvalid) continue;
+          const Vec3& pm = at(m);
+          const Vec3 e1 = pm - pi, e2 = pk - pi;
+          Vec3 nrm = OpenMesh::cross(e1, e2);
+          const double len = nrm.norm();
+          double cmin = std::min(min_cos_[c1], min_cos_[c2]);
+          if (len <= 1e-9 * e1.norm() * e2.norm()) {
+            cmin = std::min<double>(cmin, kDegenerate);
+            nrm = Vec3(0, 0, 0);
+          } else {
+            nrm /= len;
+            cmin = std::min(cmin, dihedral_cos(nrm, cell_normal(i, m)));
+            cmin = std::min(cmin, dihedral_cos(nrm, cell_normal(m, k)));
+            if (top) cmin = std::min(cmin, dihedral_cos(nrm, outside_normal_[static_cast<std::size_t>(n - 1)]));
+          }
+          const float total_area = area_[c1] + area_[c2] + static_cast<float>(0.5 * len);
+          if (best_m < 0 || better(static_cast<float>(cmin), total_area, best_cos, best_area)) {
+            best_cos = static_cast<float>(cmin);
+            best_area = total_area;
+            best_m = m;
+          }
+        }
+      }
+      min_cos_[c] = best_m < 0 ? kInvalid : best_cos;
+      area_[c] = best_area;
+      split_[c] = static_cast<std::uint16_t>(std::max(best_m, 0));
+    }
+  }
+  const auto top = cell(0, n - 1);
+  if (min_cos_[top] == kInvalid)
+    return fail(Errc::InvalidInput, "fill: no triangulation of the loop avoids the mesh's existing edges");
+  stats.max_dihedral_deg =
+      std::acos(std::clamp(static_cast<double>(min_cos_[top]), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+
+  triangles_.clear();
+  stack_.clear();
+  stack_.push_back({0, n - 1});
+  while (!stack_.empty()) {
+    const auto [i, k] = stack_.back();
+    stack_.pop_back();
+    if (k - i < 2) continue;
+    const int m = split_[cell(i, k)];
+    triangles_.push_back({i, m, k});  // i < m < k: follows the boundary halfedges' direction
+    stack_.push_back({i, m});
+    stack_.push_back({m, k});
+  }
+  return {};
+}
+
+bool HoleFiller::relax(Mesh& mesh, std::uint16_t hole_id, Mesh::EdgeHandle eh) {
+  if (mesh.is_boundary(eh)) return false;
+  const auto h0 = mesh.halfedge_handle(eh, 0), h1 = mesh.halfedge_handle(eh, 1);
+  if (mesh.data(mesh.face_handle(h0)).hole != hole_id || mesh.data(mesh.face_handle(h1)).hole != hole_id) return false;
+  const Vec3& a = mesh.point(mesh.from_vertex_handle(h0));
+  const Vec3& b = mesh.point(mesh.to_vertex_handle(h0));
+  const Vec3& c = mesh.point(mesh.to_vertex_handle(mesh.next_halfedge_handle(h0)));
+  const Vec3& d = mesh.point(mesh.to_vertex_handle(mesh.next_halfedge_handle(h1)));
+  // Delaunay criterion on the two triangles' own planes: the opposite angles
+  // sum to more than pi exactly when d lies inside the circle through a, b, c.
+  if (angle_at(a, b, c) + angle_at(a, b, d) <= std::numbers::pi + 1e-9) return false;
+  if (!mesh.is_flip_ok(eh)) return false;
+  mesh.flip(eh);
+  return true;
+}
+
+void HoleFiller::refine(Mesh& mesh, std::span<const Mesh::VertexHandle>, std::uint16_t hole_id,
+                        const HoleFillParams& params, HoleFillStats& stats) {
+  const double alpha = params.density_alpha;
+  auto relax_all = [&] {
+    for (int pass = 0; pass < params.relax_passes; ++pass) {
+      int flips = 0;
+      for (std::size_t f = 0; f < patch_.size(); ++f)
+        for (auto heh : mesh.fh_range(patch_[f])) flips += relax(mesh, hole_id, mesh.edge_handle(heh)) ? 1 : 0;
+      if (flips == 0) break;
+    }
+  };
+  relax_all();
+  for (;;) {
+    bool any = false;
+    const std::size_t count = patch_.size();
+    for (std::size_t f = 0; f < count && !stats.refinement_capped; ++f) {
+      const auto fh = patch_[f];
+      Mesh::VertexHandle v[3];
+      int j = 0;
+      for (auto vh : mesh.fv_range(fh)) v[j++] = vh;
+      const Vec3 centroid = (mesh.point(v[0]) + mesh.point(v[1]) + mesh.point(v[2])) / 3.0;
+      const double sigma_c = (sigma_of(v[0]) + sigma_of(v[1]) + sigma_of(v[2])) / 3.0;
+      bool split = false;
+      for (auto vh : v) {
+        const double d = alpha * (centroid - mesh.point(vh)).norm();
+        split = split || (d > sigma_c && d > sigma_of(vh));
+      }
+      if (!split) continue;
+      if (sigma_new_.size() >= static_cast<std::size_t>(max_new_vertices_) ||
+          mesh.n_faces() + 2 > static_cast<std::size_t>(max_faces_)) {
+        stats.refinement_capped = true;
+        break;
+      }
+      const auto nv = mesh.add_vertex(centroid);
+      sigma_new_.push_back(static_cast<float>(sigma_c));
+      mesh.split_copy(fh, nv);  // copies `hole` to the two new faces
+      for (auto nf : mesh.vf_range(nv))
+        if (nf != fh) patch_.push_back(nf);
+      for (auto nf : mesh.vf_range(nv))
+        for (auto heh : mesh.fh_range(nf))
+          if (mesh.from_vertex_handle(heh) != nv && mesh.to_vertex_handle(heh) != nv)
+            relax(mesh, hole_id, mesh.edge_handle(heh));
+      any = true;
+    }
+    if (!any) break;
+    relax_all();
+    if (stats.refinement_capped) break;
+  }
+}
+
+Result<void> HoleFiller::fair(Mesh& mesh, int order) {
+  const auto m = static_cast<Eigen::Index>(mesh.n_vertices() - base_vertex_);
+  if (order == 0 || m == 0) return {};
+  const auto base = static_cast<int>(base_vertex_);
+  auto unknown = [&](Mesh::VertexHandle vh) { return vh.idx() >= base; };
+  triplets_.clear();
+  auto rhs = rhs_.topRows(m);
+  rhs.setZero();
+  // Graph Laplacian L = D - adjacency (uniform umbrella weights scaled by the
+  // valence, which keeps the system symmetric). Order 1 solves L x = 0 on the
+  // new vertices, order 2 solves L D^-1 L x = 0 (thin plate), both symmetric
+  // positive definite once the loop (and for order 2 its outer ring) is fixed.
+  for (Eigen::Index r = 0; r < m; ++r) {
+    const Mesh::VertexHandle vi(base + static_cast<int>(r));
+    const double di = mesh.valence(vi);
+    auto add = [&](Mesh::VertexHandle vk, double value) {
+      if (unknown(vk)) {
+        triplets_.emplace_back(r, vk.idx() - base, value);
+      } else {
+        const Vec3& p = mesh.point(vk);
+        rhs(r, 0) -= value * p[0];
+        rhs(r, 1) -= value * p[1];
+        rhs(r, 2) -= value * p[2];
+      }
+    };
+    if (order == 1) {
+      add(vi, di);
+      for (auto vj : mesh.vv_range(vi)) add(vj, -1.0);
+      continue;
+    }
+    auto row_of_l = [&](Mesh::VertexHandle vj, double coeff) {  // coeff * (row j of L)
+      add(vj, coeff * mesh.valence(vj));
+      for (auto vk : mesh.vv_range(vj)) add(vk, -coeff);
+    };
+    row_of_l(vi, di / di);
+    for (auto vj : mesh.vv_range(vi)) row_of_l(vj, -1.0 / mesh.valence(vj));
+  }
+  try {
+    matrix_.resize(m, m);
+    matrix_.setFromTriplets(triplets_.begin(), triplets_.end());
+    solver_.compute(matrix_);
+    if (solver_.info() != Eigen::Success)
+      return fail(Errc::Solver, "fill: fairing system of " + std::to_string(m) + " vertices is not positive definite");
+    auto x = solution_.topRows(m);
+    x = solver_.solve(rhs);
+    if (solver_.info() != Eigen::Success || !x.allFinite())
+      return fail(Errc::Solver, "fill: fairing solve failed for " + std::to_string(m) + " vertices");
+    for (Eigen::Index r = 0; r < m; ++r)
+      mesh.set_point(Mesh::VertexHandle(base + static_cast<int>(r)), Vec3(x(r, 0), x(r, 1), x(r, 2)));
+  } catch (const std::exception& e) {
+    return fail(Errc::Solver, std::string("fill: fairing: ") + e.what());
+  }
+  return {};
+}
+
+}  // namespace boothscan::core

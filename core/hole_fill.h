@@ -1,0 +1,122 @@
+// core/hole_fill.h — stage 8, fill: Liepa (2003), "Filling holes in meshes".
+//
+// One call fills one closed boundary loop of the Mesh:
+//  1. minimum-weight triangulation by dynamic programming, weight = (largest
+//     dihedral angle, total area) compared lexicographically; the angles are
+//     those between new triangles and with the faces outside the loop;
+//  2. refinement to the surrounding edge density (Liepa's scale attribute
+//     sigma: centroid splits, then Delaunay edge swaps inside the patch);
+//  3. fairing of the new interior vertices with the loop's vertices fixed:
+//     uniform (umbrella) Laplacian, order 1 (membrane) or 2 (thin plate,
+//     which also uses the loop's outside neighbours), solved with Eigen's
+//     SimplicialLDLT.
+// New faces get `hole` = hole_id; new vertices kind Filled, occluder 0 and
+// `pixel` = their projection through the depth intrinsics.
+//
+// Loop input: the loop's vertices in boundary-halfedge order, i.e. for every i
+// the mesh has a boundary halfedge (no face) from loop[i] to loop[(i+1) % n] —
+// the order in which next_halfedge() walks the hole's boundary halfedges. The
+// new faces use those halfedges, so they inherit the orientation of the
+// surrounding surface (normals toward the camera on a frontal surface).
+//
+// Fixed memory: all scratch is sized at construction from Limits:
+// the DP tables hold n(n-1)/2 entries of 10 bytes (float cosine, float area,
+// uint16 split) for n = max_loop_vertices (about 20 MB for 2000). A loop adds
+// at most 2 * max_loop_vertices vertices (the share reserve_mesh gives one
+// hole) and never makes the mesh exceed max_triangles faces; when refinement
+// reaches either cap it stops and says so in HoleFillStats::refinement_capped.
+// A warm fill allocates nothing in this code; Eigen's matrix assembly and
+// factorisation allocate a bounded, size-dependent amount per fairing solve.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <Eigen/SparseCholesky>
+
+#include "core/error.h"
+#include "core/frame.h"
+#include "core/limits.h"
+#include "core/mesh.h"
+
+namespace boothscan::core {
+
+struct HoleFillParams {
+  bool refine = true;              // split/swap to the surrounding edge density
+  double density_alpha = 1.41421356;  // Liepa's alpha: split when alpha*|c-v| exceeds the scales
+  int relax_passes = 8;            // maximum sweeps of edge swapping after each split round
+  int fairing_order = 2;           // 0 = no fairing, 1 = membrane (Laplacian), 2 = thin plate (bi-Laplacian)
+};
+
+struct HoleFillStats {
+  int faces_added = 0;
+  int vertices_added = 0;
+  double max_dihedral_deg = 0;     // of the minimum-weight triangulation (before refinement)
+  bool refinement_capped = false;  // refinement stopped at the vertex or face budget
+};
+
+class HoleFiller {
+ public:
+  // Throws std::bad_alloc only (construction is start-up).
+  explicit HoleFiller(const Limits& limits);
+
+  // Fills the loop `loop` (see the header comment for its orientation) of
+  // `mesh`, marking new faces with hole_id (>= 1). Positions in metres.
+  // Errors:
+  //   InvalidInput   fewer than 3 vertices, consecutive vertices not joined by
+  //                  a boundary halfedge, hole_id 0, intrinsics not valid, or
+  //                  no triangulation that avoids existing edges
+  //   LimitExceeded  a loop longer than core.limits.max_loop_vertices, or a
+  //                  fill that would exceed core.limits.max_triangles
+  //   Solver         the fairing system could not be factorised (the fill is
+  //                  then left unfaired, its faces in place)
+  // On LimitExceeded / InvalidInput the mesh is unchanged.
+  Result<HoleFillStats> fill(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, std::uint16_t hole_id,
+                             const Intrinsics& intrinsics, const HoleFillParams& params = {});
+
+ private:
+  struct Weight {
+    float min_cos;  // cosine of the largest dihedral angle: larger is better
+    float area;
+  };
+  std::size_t cell(int i, int k) const noexcept;  // upper-triangle index, 0 <= i < k < n
+  Result<void> triangulate(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, HoleFillStats& stats);
+  void refine(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, std::uint16_t hole_id,
+              const HoleFillParams& params, HoleFillStats& stats);
+  bool relax(Mesh& mesh, std::uint16_t hole_id, Mesh::EdgeHandle eh);
+  Result<void> fair(Mesh& mesh, int order);
+  float sigma_of(Mesh::VertexHandle vh) const noexcept;
+
+  int max_loop_ = 0;
+  int max_new_vertices_ = 0;
+  int max_faces_ = 0;
+  int n_ = 0;                       // current loop length
+  std::size_t base_vertex_ = 0;     // index of the first vertex this fill adds
+
+  // DP tables (upper triangle, row-major).
+  std::vector<float> min_cos_;
+  std::vector<float> area_;
+  std::vector<std::uint16_t> split_;
+  std::vector<std::uint64_t> forbidden_;  // bit per cell: the diagonal is an existing edge
+  std::vector<OpenMesh::Vec3d> outside_normal_;  // of the face across loop edge (i, i+1)
+  std::vector<std::pair<int, int>> loop_index_;  // (vertex idx, loop position), sorted
+  std::vector<std::pair<int, int>> stack_;
+  std::vector<std::array<int, 3>> triangles_;
+
+  // Refinement and fairing.
+  std::vector<float> sigma_loop_;
+  std::vector<float> sigma_new_;
+  std::vector<Mesh::FaceHandle> patch_;
+  std::vector<Eigen::Triplet<double>> triplets_;
+  Eigen::MatrixX3d rhs_;
+  Eigen::MatrixX3d solution_;
+  Eigen::SparseMatrix<double> matrix_;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver_;
+};
+
+}  // namespace boothscan::core
