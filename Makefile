@@ -103,6 +103,10 @@ WARN := -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wno-missing-field-initializer
 CPPFLAGS_ALL := -I. $(OPENCV_CFLAGS) \
   $(filter-out -I/usr/include/opencv4,$(call pkg_cflags,$(CORE_PKGS) $(CONFIG_PKGS) $(HAL_PKGS) $(DAEMON_PKGS))) \
   -DBOOTHSCAN_VERSION=\"$(VERSION)\" $(if $(HAVE_LIBCAMERA),-DBOOTHSCAN_HAVE_LIBCAMERA=1)
+# OpenMesh's property accessors (point(), data(), status() ...) assert on a
+# std::string type name built per call: one heap allocation per access unless
+# NDEBUG. Set for every object alike (inline code must be compiled one way).
+CPPFLAGS_ALL += -DNDEBUG
 ifneq ($(SANITIZE),)
 SAN_FLAGS := -fsanitize=$(SANITIZE) -fno-omit-frame-pointer
 endif
