@@ -48,6 +48,8 @@ HoleFiller::HoleFiller(const Limits& limits)
   split_.resize(cells);
   forbidden_.resize((cells + 63) / 64);
   outside_normal_.resize(n);
+  position_.resize(n);
+  row_normal_.resize(n);
   loop_index_.resize(n);
   stack_.reserve(n);
   triangles_.reserve(n);
@@ -140,7 +142,10 @@ Result<HoleFillStats> HoleFiller::fill(Mesh& mesh, std::span<const Mesh::VertexH
 
 Result<void> HoleFiller::triangulate(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, HoleFillStats& stats) {
   const int n = n_;
-  auto at = [&](int i) -> const Vec3& { return mesh.point(loop[static_cast<std::size_t>(i)]); };
+  // The DP reads positions ~n^3/2 times; OpenMesh's property lookup per read
+  // (a dynamic_cast) would cost more than the arithmetic.
+  for (int i = 0; i < n; ++i) position_[static_cast<std::size_t>(i)] = mesh.point(loop[static_cast<std::size_t>(i)]);
+  auto at = [&](int i) -> const Vec3& { return position_[static_cast<std::size_t>(i)]; };
 
   // Scale sigma of each loop vertex (Liepa §4): mean length of the edges it
   // has before filling.
@@ -205,9 +210,12 @@ Result<void> HoleFiller::triangulate(Mesh& mesh, std::span<const Mesh::VertexHan
   }
   // Liepa's recurrence: W(i,k) = min over m of W(i,m) + W(m,k) + w(i,m,k),
   // where "+" is max on the angle and sum on the area.
-  for (int gap = 2; gap < n; ++gap) {
-    for (int i = 0; i + gap < n; ++i) {
-      const int k = i + gap;
+  // Rows bottom-up, each left to right: cells (m,k), m > i, are from earlier
+  // rows; cells (i,m), m < k, from this row, whose chosen normals row_normal_
+  // keeps (a third of the work is recomputing neighbour normals otherwise).
+  for (int i = n - 3; i >= 0; --i) {
+    row_normal_[static_cast<std::size_t>(i + 1)] = outside_normal_[static_cast<std::size_t>(i)];
+    for (int k = i + 2; k < n; ++k) {
       const auto c = cell(i, k);
       const bool top = (i == 0 && k == n - 1);
       float best_cos = kInvalid, best_area = std::numeric_limits<float>::infinity();
@@ -228,7 +236,7 @@ Result<void> HoleFiller::triangulate(Mesh& mesh, std::span<const Mesh::VertexHan
             nrm = Vec3(0, 0, 0);
           } else {
             nrm /= len;
-            cmin = std::min(cmin, dihedral_cos(nrm, cell_normal(i, m)));
+            cmin = std::min(cmin, dihedral_cos(nrm, row_normal_[static_cast<std::size_t>(m)]));
             cmin = std::min(cmin, dihedral_cos(nrm, cell_normal(m, k)));
             if (top) cmin = std::min(cmin, dihedral_cos(nrm, outside_normal_[static_cast<std::size_t>(n - 1)]));
           }
@@ -243,6 +251,7 @@ Result<void> HoleFiller::triangulate(Mesh& mesh, std::span<const Mesh::VertexHan
       min_cos_[c] = best_m < 0 ? kInvalid : best_cos;
       area_[c] = best_area;
       split_[c] = static_cast<std::uint16_t>(std::max(best_m, 0));
+      row_normal_[static_cast<std::size_t>(k)] = best_m < 0 ? Vec3(0, 0, 0) : cell_normal(i, k);
     }
   }
   const auto top = cell(0, n - 1);
@@ -288,8 +297,13 @@ void HoleFiller::refine(Mesh& mesh, std::span<const Mesh::VertexHandle>, std::ui
   auto relax_all = [&] {
     for (int pass = 0; pass < params.relax_passes; ++pass) {
       int flips = 0;
-      for (std::size_t f = 0; f < patch_.size(); ++f)
-        for (auto heh : mesh.fh_range(patch_[f])) flips += relax(mesh, hole_id, mesh.edge_handle(heh)) ? 1 : 0;
+      for (std::size_t f = 0; f < patch_.size(); ++f) {
+        // Collected first: a flip re-links the face's halfedges under a circulator.
+        Mesh::EdgeHandle edges[3];
+        int j = 0;
+        for (auto heh : mesh.fh_range(patch_[f])) edges[j++] = mesh.edge_handle(heh);
+        for (auto eh : edges) flips += relax(mesh, hole_id, eh) ? 1 : 0;
+      }
       if (flips == 0) break;
     }
   };
@@ -320,10 +334,11 @@ void HoleFiller::refine(Mesh& mesh, std::span<const Mesh::VertexHandle>, std::ui
       mesh.split_copy(fh, nv);  // copies `hole` to the two new faces
       for (auto nf : mesh.vf_range(nv))
         if (nf != fh) patch_.push_back(nf);
-      for (auto nf : mesh.vf_range(nv))
-        for (auto heh : mesh.fh_range(nf))
-          if (mesh.from_vertex_handle(heh) != nv && mesh.to_vertex_handle(heh) != nv)
-            relax(mesh, hole_id, mesh.edge_handle(heh));
+      // Liepa: relax the edges of the split triangle (those opposite nv).
+      Mesh::EdgeHandle outer[3];
+      int j2 = 0;
+      for (auto heh : mesh.voh_range(nv)) outer[j2++] = mesh.edge_handle(mesh.next_halfedge_handle(heh));
+      for (auto eh : outer) relax(mesh, hole_id, eh);
       any = true;
     }
     if (!any) break;

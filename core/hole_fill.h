@@ -103,6 +103,8 @@ class HoleFiller {
   std::vector<float> area_;
   std::vector<std::uint16_t> split_;
   std::vector<std::uint64_t> forbidden_;  // bit per cell: the diagonal is an existing edge
+  std::vector<OpenMesh::Vec3d> position_;        // of the loop's vertices
+  std::vector<OpenMesh::Vec3d> row_normal_;      // DP: chosen normal of cells (i, m) of the current row
   std::vector<OpenMesh::Vec3d> outside_normal_;  // of the face across loop edge (i, i+1)
   std::vector<std::pair<int, int>> loop_index_;  // (vertex idx, loop position), sorted
   std::vector<std::pair<int, int>> stack_;
