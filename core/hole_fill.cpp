@@ -121,7 +121,7 @@ Result<HoleFillStats> HoleFiller::fill(Mesh& mesh, std::span<const Mesh::VertexH
   }
   stats.faces_added = static_cast<int>(patch_.size());
 
-  if (params.refine) refine(mesh, loop, hole_id, params, stats);
+  if (params.refine) refine(mesh, hole_id, params, stats);
   stats.vertices_added = static_cast<int>(mesh.n_vertices() - base_vertex_);
   stats.faces_added = static_cast<int>(patch_.size());
 
@@ -291,8 +291,7 @@ bool HoleFiller::relax(Mesh& mesh, std::uint16_t hole_id, Mesh::EdgeHandle eh) {
   return true;
 }
 
-void HoleFiller::refine(Mesh& mesh, std::span<const Mesh::VertexHandle>, std::uint16_t hole_id,
-                        const HoleFillParams& params, HoleFillStats& stats) {
+void HoleFiller::refine(Mesh& mesh, std::uint16_t hole_id, const HoleFillParams& params, HoleFillStats& stats) {
   const double alpha = params.density_alpha;
   auto relax_all = [&] {
     for (int pass = 0; pass < params.relax_passes; ++pass) {

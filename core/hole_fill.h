@@ -23,8 +23,12 @@
 // the DP tables hold n(n-1)/2 entries of 10 bytes (float cosine, float area,
 // uint16 split) for n = max_loop_vertices (about 20 MB for 2000). A loop adds
 // at most 2 * max_loop_vertices vertices (the share reserve_mesh gives one
-// hole) and never makes the mesh exceed max_triangles faces; when refinement
-// reaches either cap it stops and says so in HoleFillStats::refinement_capped.
+// hole, so at most max_holes fills fit one reserved mesh) and never makes the
+// mesh exceed max_triangles faces; when refinement reaches either cap it stops
+// and says so in HoleFillStats::refinement_capped. (A round hole of n loop
+// vertices needs ~n^2/11 vertices at the surrounding density: the vertex cap
+// binds from n ~ 2 * sqrt(11 * max_loop_vertices), about 300 for 2000.)
+// max_loop_vertices is clamped to 65535 (the DP's split index is 16-bit).
 // A warm fill allocates nothing in this code; Eigen's matrix assembly and
 // factorisation allocate a bounded, size-dependent amount per fairing solve.
 #pragma once
@@ -86,8 +90,7 @@ class HoleFiller {
   };
   std::size_t cell(int i, int k) const noexcept;  // upper-triangle index, 0 <= i < k < n
   Result<void> triangulate(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, HoleFillStats& stats);
-  void refine(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, std::uint16_t hole_id,
-              const HoleFillParams& params, HoleFillStats& stats);
+  void refine(Mesh& mesh, std::uint16_t hole_id, const HoleFillParams& params, HoleFillStats& stats);
   bool relax(Mesh& mesh, std::uint16_t hole_id, Mesh::EdgeHandle eh);
   Result<void> fair(Mesh& mesh, int order);
   float sigma_of(Mesh::VertexHandle vh) const noexcept;

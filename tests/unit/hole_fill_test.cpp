@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <new>
 #include <vector>
 
@@ -322,11 +323,24 @@ TEST(HoleFill, FillsTwoHolesOfOneMeshWithTheirOwnIds) {
   Scene scene;
   scene.hole_px = 20.f;
   build(scene, Surface{}, lifter, mesh);
-  // Split the round hole into two by a ... simpler: fill, then check ids on a second scene.
+  // A second hole: drop the faces around a vertex far from the first.
+  const Mesh::VertexHandle far(static_cast<int>(5 * (scene.cells + 1) + 5));
+  std::vector<Mesh::FaceHandle> ring;
+  for (auto fh : mesh.vf_range(far)) ring.push_back(fh);
+  for (auto fh : ring) mesh.delete_face(fh, true);
+  mesh.garbage_collection();
   auto loops = boundary_loops(mesh);
-  ASSERT_EQ(loops.size(), 2u);
-  ASSERT_TRUE(filler.fill(mesh, hole_loop(mesh), 1, scene.k));
+  ASSERT_EQ(loops.size(), 3u);
+  std::sort(loops.begin(), loops.end(), [](const Loop& a, const Loop& b) { return a.size() < b.size(); });
+  auto first = filler.fill(mesh, loops[0], 1, scene.k);
+  auto second = filler.fill(mesh, loops[1], 2, scene.k);
+  ASSERT_TRUE(first && second);
   EXPECT_EQ(boundary_loops(mesh).size(), 1u);
+  expect_manifold_and_facing_the_camera(mesh);
+  int by_id[3] = {0, 0, 0};
+  for (auto fh : mesh.faces()) ++by_id[std::min<int>(mesh.data(fh).hole, 2)];
+  EXPECT_EQ(by_id[1], first->faces_added);
+  EXPECT_EQ(by_id[2], second->faces_added);
 }
 
 TEST(HoleFill, LoopLongerThanTheLimitIsReportedNotSkipped) {
@@ -433,6 +447,7 @@ TEST(HoleFill, LongLoopFigures) {
     params.refine = order >= 0;
     params.fairing_order = std::max(order, 0);
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     HoleFillStats stats;
     const auto alloc = count_allocations([&] {
       auto r = filler.fill(mesh, loop, 1, scene.k, params);
@@ -440,8 +455,9 @@ TEST(HoleFill, LongLoopFigures) {
       stats = *r;
     });
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("loop of %zu vertices, %s: %.1f ms, %d faces, %d vertices added%s, %ld mallocs / %ld bytes\n",
-                loop.size(), params.refine ? "DP + refine + thin-plate fairing" : "DP only", ms, stats.faces_added,
+    const double cpu_ms = 1e3 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    std::printf("loop of %zu vertices, %s: %.1f ms wall, %.1f ms CPU, %d faces, %d vertices added%s, %ld mallocs / %ld bytes\n",
+                loop.size(), params.refine ? "DP + refine + thin-plate fairing" : "DP only", ms, cpu_ms, stats.faces_added,
                 stats.vertices_added, stats.refinement_capped ? " (refinement capped)" : "", alloc.malloc_calls,
                 alloc.malloc_bytes);
     EXPECT_EQ(boundary_loops(mesh).size(), 1u);
