@@ -26,8 +26,8 @@
 // hole, so at most max_holes fills fit one reserved mesh) and never makes the
 // mesh exceed max_triangles faces; when refinement reaches either cap it stops
 // and says so in HoleFillStats::refinement_capped. (A round hole of n loop
-// vertices needs ~n^2/11 vertices at the surrounding density: the vertex cap
-// binds from n ~ 2 * sqrt(11 * max_loop_vertices), about 300 for 2000.)
+// vertices needs roughly n^2/12 vertices at the surrounding density: the
+// vertex cap binds from n ~ sqrt(24 * max_loop_vertices), about 220 for 2000.)
 // max_loop_vertices is clamped to 65535 (the DP's split index is 16-bit).
 // A warm fill allocates nothing in this code; Eigen's matrix assembly and
 // factorisation allocate a bounded, size-dependent amount per fairing solve.

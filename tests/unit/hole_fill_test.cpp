@@ -18,6 +18,13 @@
 // OpenMesh's, the standard library's) and every malloc (Eigen allocates with
 // malloc) made while g_counting is set. Forwarding to glibc's own entry points
 // keeps the one allocator, so memory from either path can be freed by either.
+// Not under AddressSanitizer, which owns malloc itself.
+#if defined(__SANITIZE_ADDRESS__)
+#define BOOTHSCAN_COUNT_ALLOCATIONS 0
+#else
+#define BOOTHSCAN_COUNT_ALLOCATIONS 1
+#endif
+#if BOOTHSCAN_COUNT_ALLOCATIONS
 extern "C" void* __libc_malloc(std::size_t);
 extern "C" void* __libc_calloc(std::size_t, std::size_t);
 extern "C" void* __libc_realloc(void*, std::size_t);
@@ -60,6 +67,14 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#else
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_new_calls{0};
+std::atomic<long> g_malloc_calls{0};
+std::atomic<long> g_malloc_bytes{0};
+}  // namespace
+#endif
 
 namespace boothscan::core {
 namespace {
@@ -381,6 +396,7 @@ TEST(HoleFill, RejectsAVertexSequenceThatIsNotABoundaryLoop) {
 }
 
 TEST(HoleFill, WarmFillsAllocateTheSameAmountAndNothingWithoutTheSolver) {
+  if (!BOOTHSCAN_COUNT_ALLOCATIONS) GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
   const Limits limits = test_limits();
   Mesh mesh;
   reserve_mesh(mesh, limits);
