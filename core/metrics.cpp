@@ -334,4 +334,34 @@ Result<QualityReport> evaluate_mesh(const Mesh& mesh, const GroundTruth& truth, 
   return report;
 }
 
+void print_quality_table(std::FILE* out, std::span<const QualityColumn> columns) {
+  auto row = [&](const char* label, auto value_of, const char* format) {
+    std::fprintf(out, "  %-40s", label);
+    for (const QualityColumn& c : columns) std::fprintf(out, format, value_of(c.report));
+    std::fputc('\n', out);
+  };
+  std::fprintf(out, "  %-40s", "quality");
+  for (const QualityColumn& c : columns) std::fprintf(out, " %14s", c.name.c_str());
+  std::fputc('\n', out);
+  using R = const QualityReport&;
+  row("edge slant S (occlusion region)", [](R r) { return r.edge_slant_s; }, " %14.4f");
+  row("irregularity I (occlusion region)", [](R r) { return r.irregularity_i; }, " %14.4f");
+  row("surface gradient F (occlusion region)", [](R r) { return r.surface_gradient_f; }, " %14.4f");
+  row("curtain residue (% of area)", [](R r) { return r.curtain_residue * 100; }, " %14.4f");
+  row("hidden-surface completeness (%)", [](R r) { return r.hidden_completeness * 100; }, " %14.2f");
+  row("hidden-surface RMS (mm)", [](R r) { return r.hidden_rms_mm; }, " %14.2f");
+  row("hidden-surface median (mm)", [](R r) { return r.hidden_median_mm; }, " %14.2f");
+  row("visible-surface RMS (mm)", [](R r) { return r.visible_rms_mm; }, " %14.2f");
+  row("vertices", [](R r) { return r.vertices; }, " %14d");
+  row("faces", [](R r) { return r.faces; }, " %14d");
+  row("filled vertices", [](R r) { return r.filled_vertices; }, " %14d");
+  row("degenerate / duplicate faces", [](R r) { return r.validity.degenerate_faces + r.validity.duplicate_faces; },
+      " %14d");
+  row("non-manifold edges + vertices",
+      [](R r) { return r.validity.non_manifold_edges + r.validity.non_manifold_vertices; }, " %14d");
+  row("back-facing faces", [](R r) { return r.validity.back_facing_faces; }, " %14d");
+  row("filled faces crossing the occluder", [](R r) { return r.validity.filled_faces_crossing_occluder; }, " %14d");
+  row("mesh valid", [](R r) { return r.validity.valid() ? "yes" : "no"; }, " %14s");
+}
+
 }  // namespace boothscan::core

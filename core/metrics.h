@@ -8,6 +8,9 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
+#include <span>
+#include <string>
 
 #include "core/error.h"
 #include "core/frame.h"
@@ -72,6 +75,16 @@ struct QualityReport {
 // writing) against `truth`. Errors: InvalidInput when the truth images are
 // missing or disagree with the intrinsics in size.
 Result<QualityReport> evaluate_mesh(const Mesh& mesh, const GroundTruth& truth, const MetricsParams& params = {});
+
+// One column of the quality table: a method and its report.
+struct QualityColumn {
+  std::string name;
+  QualityReport report;
+};
+
+// Prints the quality table (a row per measure, a column per method) as
+// `boothscan reconstruct --evaluate` and the benchmarks show it.
+void print_quality_table(std::FILE* out, std::span<const QualityColumn> columns);
 
 // Distance from point p to triangle (a, b, c), metres.
 double point_triangle_distance(const OpenMesh::Vec3d& p, const OpenMesh::Vec3d& a, const OpenMesh::Vec3d& b,

@@ -21,12 +21,14 @@
 #include "core/depth_filter.h"
 #include "core/error.h"
 #include "core/frame.h"
+#include "core/hole_fill.h"
 #include "core/limits.h"
 #include "core/mesh.h"
 #include "core/obj_writer.h"
 #include "core/repair.h"
 #include "core/segment.h"
 #include "core/silhouette.h"
+#include "core/smooth.h"
 #include "core/stage.h"
 
 namespace boothscan::core {
@@ -39,11 +41,10 @@ struct ReconstructParams {
   SampleFilterParams sample_filter;
   CurtainParams curtain;
   BridgeParams bridge;
+  HoleFillParams fill{.refine = false};
   RepairParams repair;
-  int smooth_iterations = 4;       // core.smooth.taubin_iterations (0 = off)
-  double smooth_lambda = 0.5;      // core.smooth.taubin_lambda
-  double smooth_mu = -0.53;        // core.smooth.taubin_mu
-  bool fill_holes = true;          // false: leave the holes open (for measurement)
+  SmoothParams smooth;
+  bool fill_holes = true;  // false: leave the holes open (for measurement)
 };
 
 // One capture, as views onto caller-owned memory that must stay valid during

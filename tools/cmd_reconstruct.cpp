@@ -1,0 +1,223 @@
+// boothscan reconstruct: the core pipeline, offline, on a recording directory.
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "core/atomic_file.h"
+#include "core/metrics.h"
+#include "core/reconstructor.h"
+#include "core/recording.h"
+#include "core/scan_json.h"
+#include "tools/commands.h"
+#include "tools/synth/truth.h"
+
+namespace boothscan::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+void usage(std::FILE* out) {
+  std::fprintf(out,
+               "usage: boothscan reconstruct RECORDING -o OUTDIR [--evaluate TRUTHDIR] [--no-fill]\n"
+               "\n"
+               "Models the capture frame of RECORDING (a recording directory: recording.json,\n"
+               "depth/, color/) and writes OUTDIR/model.obj, model.mtl, texture_0.png and\n"
+               "scan.json. OUTDIR is written as OUTDIR.partial and renamed when complete, so\n"
+               "an existing OUTDIR is replaced whole or not at all.\n"
+               "\n"
+               "  -o OUTDIR            output directory\n"
+               "  --evaluate TRUTHDIR  print the quality table against ground truth (the truth/\n"
+               "                       directory that `boothscan synth` writes)\n"
+               "  --no-fill            leave the holes behind occluders open (for measurement)\n"
+               "\n"
+               "exit codes: 0 ok, 1 failure (message on stderr), 2 bad command line\n");
+}
+
+int failed(const core::Error& e) {
+  std::fprintf(stderr, "boothscan reconstruct: %s\n", e.message.c_str());
+  return kExitFailure;
+}
+
+// Replaces `out` by the complete `partial` directory: the old one is moved
+// aside first and removed only once the new one is in place.
+core::Result<void> publish(const fs::path& partial, const fs::path& out) {
+  std::error_code ec;
+  fs::path old = out;
+  old += ".old";
+  fs::remove_all(old, ec);
+  const bool had_old = fs::exists(out);
+  if (had_old) {
+    fs::rename(out, old, ec);
+    if (ec) return core::fail(core::Errc::Io, out.string() + ": cannot move aside: " + ec.message());
+  }
+  fs::rename(partial, out, ec);
+  if (ec) {
+    if (had_old) fs::rename(old, out, ec);
+    return core::fail(core::Errc::Io, out.string() + ": cannot rename from " + partial.string());
+  }
+  if (auto synced = core::fsync_directory(out.has_parent_path() ? out.parent_path() : fs::path(".")); !synced)
+    return synced;
+  if (had_old) fs::remove_all(old, ec);
+  return {};
+}
+
+}  // namespace
+
+int run_reconstruct(std::span<char*> args) {
+  fs::path recording_dir, out_dir, truth_dir;
+  core::ReconstructParams params;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string arg = args[i];
+    auto value = [&](const char* name) -> const char* {
+      if (i + 1 >= args.size()) {
+        std::fprintf(stderr, "boothscan reconstruct: %s needs a value\n", name);
+        return nullptr;
+      }
+      return args[++i];
+    };
+    if (arg == "--help" || arg == "-h") {
+      usage(stdout);
+      return kExitOk;
+    } else if (arg == "-o" || arg == "--output") {
+      const char* v = value("-o");
+      if (!v) return kExitUsage;
+      out_dir = v;
+    } else if (arg == "--evaluate") {
+      const char* v = value("--evaluate");
+      if (!v) return kExitUsage;
+      truth_dir = v;
+    } else if (arg == "--no-fill") {
+      params.fill_holes = false;
+    } else if (!arg.empty() && arg[0] == '-') {
+      std::fprintf(stderr, "boothscan reconstruct: unknown option %s\n", arg.c_str());
+      usage(stderr);
+      return kExitUsage;
+    } else if (recording_dir.empty()) {
+      recording_dir = arg;
+    } else {
+      std::fprintf(stderr, "boothscan reconstruct: one recording only (got %s)\n", arg.c_str());
+      return kExitUsage;
+    }
+  }
+  if (recording_dir.empty() || out_dir.empty()) {
+    usage(stderr);
+    return kExitUsage;
+  }
+
+  auto recording = core::read_recording(recording_dir);
+  if (!recording) return failed(recording.error());
+  const core::Limits limits;
+  core::Reconstructor reconstructor(limits, params);
+
+  // The capture frame's depth, the background, and the colour frames up to
+  // and including the capture frame (the most recent core.limits.max_frames).
+  core::DepthImage depth, background;
+  if (auto r = core::load_depth(*recording, recording->capture_frame, depth); !r) return failed(r.error());
+  if (!recording->background.empty())
+    if (auto r = core::load_background(*recording, background); !r) return failed(r.error());
+  std::vector<const core::RecordingFrame*> frames;
+  for (const auto& f : recording->frames)
+    if (f.index <= recording->capture_frame && !f.color.empty()) frames.push_back(&f);
+  if (static_cast<int>(frames.size()) > limits.max_frames)
+    frames.erase(frames.begin(), frames.end() - limits.max_frames);
+  std::vector<core::ColorImage> colors(frames.size());
+  std::vector<core::DepthImage> depths(frames.size());
+  std::vector<core::ColorView> color_views;
+  std::vector<core::DepthView> depth_views;
+  std::vector<std::int64_t> t_us;
+  int capture_index = -1;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (auto r = core::load_color(*recording, frames[i]->index, colors[i]); !r) return failed(r.error());
+    if (!frames[i]->depth.empty())
+      if (auto r = core::load_depth(*recording, frames[i]->index, depths[i]); !r) return failed(r.error());
+    color_views.push_back(colors[i].view());
+    depth_views.push_back(depths[i].view());
+    t_us.push_back(frames[i]->t_us);
+    if (frames[i]->index == recording->capture_frame) capture_index = static_cast<int>(i);
+  }
+  if (capture_index < 0 && !frames.empty()) {
+    std::fprintf(stderr, "boothscan reconstruct: warning: the capture frame has no colour; texturing with the "
+                         "latest colour frame before it\n");
+    capture_index = static_cast<int>(frames.size()) - 1;
+  }
+
+  core::CaptureView capture;
+  capture.depth_intrinsics = recording->depth_intrinsics;
+  capture.color_intrinsics = recording->color_intrinsics;
+  capture.registration = recording->registration;
+  capture.depth_mm = depth.view();
+  capture.background_mm = background.view();
+  capture.colors = color_views;
+  capture.depths = depth_views;
+  capture.t_us = t_us;
+  capture.capture_index = std::max(capture_index, 0);
+
+  auto model = reconstructor.run(capture);
+  if (!model) return failed(model.error());
+
+  fs::path partial = out_dir;
+  partial += ".partial";
+  std::error_code ec;
+  fs::remove_all(partial, ec);
+  fs::create_directories(partial, ec);
+  if (ec) return failed({core::Errc::Io, partial.string() + ": cannot create: " + ec.message()});
+  auto cleanup = [&] { fs::remove_all(partial, ec); };
+  auto written = reconstructor.write(partial);
+  if (!written) {
+    cleanup();
+    return failed(written.error());
+  }
+  core::ScanInfo info;
+  info.id = out_dir.filename().string();
+  info.time_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          std::chrono::system_clock::now().time_since_epoch())
+                          .count();
+  info.camera = "recording";
+  info.source = fs::absolute(recording_dir).lexically_normal().string();
+  info.capture_frame = recording->capture_frame;
+  const std::string json = core::scan_json(info, *model->stats);
+  auto file = core::AtomicFile::create(partial / "scan.json");
+  if (!file) {
+    cleanup();
+    return failed(file.error());
+  }
+  file->write(json);
+  if (auto done = file->commit(); !done) {
+    cleanup();
+    return failed(done.error());
+  }
+  if (auto synced = core::fsync_directory(partial); !synced) {
+    cleanup();
+    return failed(synced.error());
+  }
+  if (auto published = publish(partial, out_dir); !published) {
+    cleanup();
+    return failed(published.error());
+  }
+
+  const core::ReconstructStats& stats = *model->stats;
+  std::printf("reconstruct: %s -> %s: %d vertices, %d faces, %d curtain edges, %d of %d holes filled, %d people "
+              "in view\n",
+              recording_dir.c_str(), out_dir.c_str(), stats.vertices, stats.faces, stats.curtain_edges,
+              stats.holes_filled, stats.holes, stats.people_found);
+  std::printf("timings (ms):");
+  for (std::size_t i = 0; i < core::kStageCount; ++i)
+    std::printf(" %s %.2f", core::stage_name(static_cast<core::Stage>(i)), stats.timings.ms[i]);
+  std::printf(" | total %.2f\n", stats.timings.total_ms());
+
+  if (!truth_dir.empty()) {
+    auto truth = synth::load_truth(truth_dir);
+    if (!truth) return failed(truth.error());
+    auto report = core::evaluate_mesh(*model->mesh, truth->view());
+    if (!report) return failed(report.error());
+    const core::QualityColumn column{"boothscan", *report};
+    core::print_quality_table(stdout, std::span(&column, 1));
+  }
+  return kExitOk;
+}
+
+}  // namespace boothscan::tools
