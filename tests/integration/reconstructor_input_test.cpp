@@ -1,0 +1,124 @@
+// Bad input to the whole pipeline: each a clear error or a documented result,
+// never a crash.
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <string>
+
+#include "core/reconstructor.h"
+#include "tools/synth/synth.h"
+
+namespace boothscan::core {
+namespace {
+
+struct Input {
+  Intrinsics k{300, 300, 79.5, 59.5, 160, 120};
+  DepthImage depth{160, 120};
+  CaptureView view() const {
+    CaptureView c;
+    c.depth_intrinsics = k;
+    c.color_intrinsics = k;
+    c.depth_mm = depth.view();
+    return c;
+  }
+};
+
+Limits small_limits() {
+  Limits l;
+  l.max_width = 320;
+  l.max_height = 240;
+  l.max_samples = 8000;
+  l.max_contour_points = 4000;
+  l.max_triangles = 30000;
+  l.max_loop_vertices = 400;
+  return l;
+}
+
+void expect_error(const Result<ScanModel>& r, Errc code, const std::string& needle) {
+  ASSERT_FALSE(r) << "expected an error mentioning '" << needle << "'";
+  EXPECT_EQ(r.error().code, code) << r.error().message;
+  EXPECT_NE(r.error().message.find(needle), std::string::npos) << r.error().message;
+}
+
+TEST(ReconstructorInput, AllZeroDepthSaysNoPersonFound) {
+  Reconstructor r(small_limits());
+  Input in;
+  expect_error(r.run(in.view()), Errc::InvalidInput, "no person");
+}
+
+TEST(ReconstructorInput, OnlyFarBackgroundSaysNoPersonFound) {
+  Reconstructor r(small_limits());
+  Input in;
+  for (int y = 0; y < 120; ++y)
+    for (int x = 0; x < 160; ++x) in.depth.at(x, y) = 3900;
+  expect_error(r.run(in.view()), Errc::InvalidInput, "no person");
+}
+
+TEST(ReconstructorInput, NanOrZeroIntrinsicsAreRejected) {
+  Reconstructor r(small_limits());
+  Input in;
+  in.k.fx = std::numeric_limits<double>::quiet_NaN();
+  expect_error(r.run(in.view()), Errc::InvalidInput, "intrinsics");
+  in.k.fx = 0;
+  expect_error(r.run(in.view()), Errc::InvalidInput, "intrinsics");
+}
+
+TEST(ReconstructorInput, OnePixelImageIsTooSmall) {
+  Reconstructor r(small_limits());
+  Input in;
+  in.k = {1, 1, 0, 0, 1, 1};
+  in.depth.allocate(1, 1);
+  in.depth.at(0, 0) = 1500;
+  expect_error(r.run(in.view()), Errc::InvalidInput, "too small");
+}
+
+TEST(ReconstructorInput, ImageOverTheLimitNamesTheConfigKey) {
+  Reconstructor r(small_limits());
+  Input in;
+  in.k = {300, 300, 200, 120, 400, 240};
+  in.depth.allocate(400, 240);
+  expect_error(r.run(in.view()), Errc::LimitExceeded, "core.limits.max_width");
+}
+
+TEST(ReconstructorInput, SizeDisagreeingWithIntrinsicsNamesBoth) {
+  Reconstructor r(small_limits());
+  Input in;
+  in.k.width = 170;
+  expect_error(r.run(in.view()), Errc::InvalidInput, "160x120");
+}
+
+TEST(ReconstructorInput, WriteWithoutASuccessfulRunIsRefused) {
+  Reconstructor r(small_limits());
+  auto written = r.write("/nonexistent");
+  ASSERT_FALSE(written);
+  EXPECT_EQ(written.error().code, Errc::InvalidInput);
+}
+
+TEST(ReconstructorInput, SynthPersonIsModelledWithCameraFacingFaces) {
+  synth::SynthParams p;
+  p.width = 160;
+  p.height = 120;
+  p.frames = 1;
+  auto out = synth::render_sequence(p);
+  ASSERT_TRUE(out) << out.error().message;
+  Reconstructor r(small_limits());
+  CaptureView c;
+  c.depth_intrinsics = c.color_intrinsics = out->intrinsics;
+  c.depth_mm = out->frames.back().depth_mm.view();
+  const ColorView color = out->frames.back().color.view();
+  c.colors = std::span(&color, 1);
+  auto model = r.run(c);
+  ASSERT_TRUE(model) << model.error().message;
+  EXPECT_GT(model->stats->faces, 50);
+  EXPECT_EQ(model->stats->people_found, 1);
+  int facing = 0, total = 0;
+  for (auto f : model->mesh->faces()) {
+    if (model->mesh->status(f).deleted()) continue;
+    ++total;
+    facing += model->mesh->normal(f)[2] < 0;
+  }
+  EXPECT_GT(facing, total * 9 / 10) << "normals point toward the camera (negative z)";
+}
+
+}  // namespace
+}  // namespace boothscan::core
