@@ -209,6 +209,12 @@ class ScanStore {
   // a plain scan id) or resolves outside scans_dir. NotFound is Io "no scan <id>".
   core::Result<std::filesystem::path> resolve(std::string_view name) const;
 
+  // A file inside a complete scan, for `get`: `scan` as for resolve(), `file`
+  // a relative path of plain names ("model.obj", "recording/depth/000000.png").
+  // Refused (InvalidInput): absolute paths, "", ".", "..", any component that
+  // is a symlink, anything that is not a regular file. Missing: Io.
+  core::Result<std::filesystem::path> resolve_file(std::string_view scan, std::string_view file) const;
+
   // True when `name` has the scan-id grammar.
   static bool is_scan_id(std::string_view name) noexcept;
   // ISO 8601 UTC of an id ("2026-12-14T22:30:15.042Z"); "" if not an id.
