@@ -537,11 +537,15 @@ Result<void> ScanWriter::fail(const core::Error& error) {
   if (!store_) return core::fail(Errc::Internal, id_ + ": fail after commit/fail");
   ScanStore& store = *store_;
   abort();
-  const fs::path record = store.params_.scans_dir / (id_ + std::string(kFailed));
-  if (const int err = store.fault(StoreStep::WriteFailedRecord, id_))
-    return core::fail(Errc::Io, io_message(record, "write failed", err));
+  return store.record_failure(id_, error);
+}
+
+Result<void> ScanStore::record_failure(const std::string& id, const core::Error& error) {
+  if (!is_scan_id(id)) return fail(Errc::InvalidInput, "\"" + id + "\" is not a scan id");
+  const fs::path record = params_.scans_dir / (id + std::string(kFailed));
+  if (const int err = fault(StoreStep::WriteFailedRecord, id)) return fail(Errc::Io, io_message(record, "write failed", err));
   nlohmann::ordered_json j;
-  j["id"] = id_;
+  j["id"] = id;
   j["time"] = iso8601_utc(std::chrono::system_clock::now());
   j["error"] = core::errc_name(error.code);
   j["message"] = error.message;

@@ -199,6 +199,11 @@ class ScanStore {
   // Errors: InvalidInput (not an id), Io (no space, mkdir), Busy (id exists).
   core::Result<ScanWriter> begin(const std::string& id);
 
+  // Writes <id>.failed.json for a scan that failed before or without a
+  // writer (e.g. begin() refused it for lack of space). ScanWriter::fail()
+  // calls this. Errors: InvalidInput (not an id), Io.
+  core::Result<void> record_failure(const std::string& id, const core::Error& error);
+
   // Complete scans and failed records, newest first. Errors: Io.
   core::Result<std::vector<ScanInfo>> list() const;
 
