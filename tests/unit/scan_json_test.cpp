@@ -1,0 +1,76 @@
+// scan.json: every stage's timing under its stage name, the counts, the
+// software version, and the ISO 8601 time.
+#include "daemon/scan_json.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/stage.h"
+#include "tests/support/temp_dir.h"
+
+namespace boothscan::daemon {
+namespace {
+
+ScanMeta sample_meta() {
+  ScanMeta m;
+  m.id = "20261214-223015-042";
+  m.time = std::chrono::system_clock::time_point(std::chrono::milliseconds(1797287415042LL));
+  m.config_digest = "sha256:abc";
+  m.camera.depth = {"v4l2", "/dev/v4l/by-id/depth", 640, 480};
+  m.camera.color = {"replay", "/srv/rec", 1280, 720};
+  for (std::size_t i = 0; i < core::kStageCount; ++i) m.stats.timings.ms[i] = 1.5 * static_cast<double>(i + 1);
+  m.stats.vertices = 1234;
+  m.stats.faces = 2345;
+  m.stats.curtain_edges = 56;
+  m.stats.holes = 2;
+  m.occlusion_frame = 7;
+  return m;
+}
+
+TEST(ScanJson, HasEveryStageTimingCountsVersionAndTime) {
+  const ScanMeta m = sample_meta();
+  const auto j = nlohmann::json::parse(scan_json_text(m));
+  EXPECT_EQ(j["id"], m.id);
+  EXPECT_EQ(j["time"], "2026-12-14T22:30:15.042Z");
+  EXPECT_EQ(j["software"]["version"], BOOTHSCAN_VERSION);
+  EXPECT_EQ(j["config_digest"], "sha256:abc");
+  EXPECT_EQ(j["camera"]["depth"]["device"], "/dev/v4l/by-id/depth");
+  EXPECT_EQ(j["camera"]["color"]["width"], 1280);
+  const auto& t = j["timings_ms"];
+  EXPECT_EQ(t.size(), core::kStageCount + 1) << t.dump();
+  for (std::size_t i = 0; i < core::kStageCount; ++i) {
+    const char* name = core::stage_name(static_cast<core::Stage>(i));
+    ASSERT_TRUE(t.contains(name)) << "no timing for stage " << name << " in " << t.dump();
+    EXPECT_DOUBLE_EQ(t[name].get<double>(), m.stats.timings.ms[i]) << name;
+  }
+  EXPECT_DOUBLE_EQ(t["total"].get<double>(), m.stats.timings.total_ms());
+  EXPECT_EQ(j["counts"]["vertices"], 1234);
+  EXPECT_EQ(j["counts"]["faces"], 2345);
+  EXPECT_EQ(j["counts"]["curtain_edges"], 56);
+  EXPECT_EQ(j["counts"]["holes"], 2);
+  EXPECT_EQ(j["counts"]["occlusion_frame"], 7);
+}
+
+TEST(ScanJson, NoOcclusionIsNull) {
+  ScanMeta m = sample_meta();
+  m.occlusion_frame = -1;
+  const auto j = nlohmann::json::parse(scan_json_text(m));
+  EXPECT_TRUE(j["counts"]["occlusion_frame"].is_null()) << j["counts"].dump();
+}
+
+TEST(ScanJson, WritesTheFileAtomically) {
+  test::TempDir tmp("scanjson");
+  ASSERT_TRUE(write_scan_json(tmp.path(), sample_meta()));
+  std::ifstream in(tmp / "scan.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["format"], "boothscan-scan");
+  EXPECT_FALSE(std::filesystem::exists(tmp / "scan.json.tmp"));
+  auto bad = write_scan_json(tmp / "missing-dir", sample_meta());
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, core::Errc::Io);
+}
+
+}  // namespace
+}  // namespace boothscan::daemon
