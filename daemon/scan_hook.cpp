@@ -3,7 +3,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
-#include <sys/pidfd.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -89,7 +89,8 @@ core::Result<HookProcess> spawn_hook(std::span<const std::string> argv_template,
   process.pid = pid;
   // The pid cannot be reused before we reap it, so opening the pidfd after
   // the spawn is race-free. ENOSYS (old kernel): the daemon reaps on SIGCHLD.
-  process.pidfd = ::pidfd_open(pid, 0);
+  // The raw syscall: glibc 2.36's <sys/pidfd.h> lacks extern "C" and does not link from C++.
+  process.pidfd = static_cast<int>(::syscall(SYS_pidfd_open, pid, 0));
   if (process.pidfd >= 0) ::fcntl(process.pidfd, F_SETFD, FD_CLOEXEC);
   return process;
 }

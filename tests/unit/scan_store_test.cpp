@@ -274,7 +274,9 @@ TEST(ScanStore, RetentionKeepsExactlyKeepLastAndTouchesNothingElse) {
     auto done = write_scan(*store, ids.back(), "scan " + std::to_string(i));
     ASSERT_TRUE(done) << done.error().message;
     EXPECT_TRUE(done->warnings.empty());
-    if (i == 3) EXPECT_EQ(done->removed, std::vector<std::string>{ids[0]});
+    if (i == 3) {
+      EXPECT_EQ(done->removed, std::vector<std::string>{ids[0]});
+    }
   }
   auto list = store->list();
   ASSERT_TRUE(list);
@@ -374,9 +376,9 @@ INSTANTIATE_TEST_SUITE_P(
                       FaultCase{StoreStep::WriteFile, ENOSPC, "model.obj"},
                       FaultCase{StoreStep::WriteFile, EIO, "scan.json"}, FaultCase{StoreStep::SyncDir, EIO, ""},
                       FaultCase{StoreStep::Rename, ENOSPC, ""}),
-    [](const auto& info) {
-      return std::string(store_step_name(info.param.step)) + "_" + (info.param.err == EIO ? "EIO" : "ENOSPC") +
-             (info.param.what[0] ? std::string("_") + (info.param.what[0] == 'm' ? "model" : "json") : "");
+    [](const auto& p) {
+      return std::string(store_step_name(p.param.step)) + "_" + (p.param.err == EIO ? "EIO" : "ENOSPC") +
+             (p.param.what[0] ? std::string("_") + (p.param.what[0] == 'm' ? "model" : "json") : "");
     });
 
 // After the rename the scan is complete: failures are warnings, the scan
@@ -400,13 +402,17 @@ TEST_P(StoreLateFault, CompleteScanStaysAndTheFailureIsAWarning) {
   EXPECT_EQ(read_text(tmp / id / "model.obj"), "new");
   EXPECT_EQ(read_text(tmp / old2 / "model.obj"), "old two");
   EXPECT_FALSE(fs::exists(tmp / (id + ".failed.json")));
-  if (GetParam() == StoreStep::LinkLatest) EXPECT_EQ(link_target(tmp / "latest"), old2);
-  if (GetParam() == StoreStep::Retention) EXPECT_EQ(read_text(tmp / old1 / "model.obj"), "old one");
+  if (GetParam() == StoreStep::LinkLatest) {
+    EXPECT_EQ(link_target(tmp / "latest"), old2);
+  }
+  if (GetParam() == StoreStep::Retention) {
+    EXPECT_EQ(read_text(tmp / old1 / "model.obj"), "old one");
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(AfterRename, StoreLateFault,
                          ::testing::Values(StoreStep::SyncParent, StoreStep::LinkLatest, StoreStep::Retention),
-                         [](const auto& info) { return std::string(store_step_name(info.param)); });
+                         [](const auto& p) { return std::string(store_step_name(p.param)); });
 
 TEST(ScanStore, AFailedRecordThatCannotBeWrittenStillRemovesThePartial) {
   TempDir tmp("store");
