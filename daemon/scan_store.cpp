@@ -308,17 +308,17 @@ Result<ScanWriter> ScanStore::begin(const std::string& id) {
   return ScanWriter(this, id, partial);
 }
 
-Result<std::vector<ScanInfo>> ScanStore::list() const {
-  std::vector<ScanInfo> out;
+Result<std::vector<StoredScan>> ScanStore::list() const {
+  std::vector<StoredScan> out;
   const fs::path& dir = params_.scans_dir;
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     const fs::path& p = it->path();
     const std::string name = p.filename().string();
-    ScanInfo info;
+    StoredScan info;
     if (is_scan_id(name) && is_real_dir(p)) {
       info.id = name;
-      info.state = ScanInfo::State::Complete;
+      info.state = StoredScan::State::Complete;
       std::error_code walk_ec;
       // Symlinks are neither followed nor counted: a scan holds regular files.
       for (fs::recursive_directory_iterator w(p, walk_ec), wend; !walk_ec && w != wend; w.increment(walk_ec)) {
@@ -330,7 +330,7 @@ Result<std::vector<ScanInfo>> ScanStore::list() const {
     } else if (ends_with(name, kFailed) && is_scan_id(std::string_view(name).substr(0, name.size() - kFailed.size())) &&
                is_real_file(p)) {
       info.id = name.substr(0, name.size() - kFailed.size());
-      info.state = ScanInfo::State::Failed;
+      info.state = StoredScan::State::Failed;
       std::error_code st_ec;
       info.size_bytes = fs::file_size(p, st_ec);
       try {
@@ -350,7 +350,7 @@ Result<std::vector<ScanInfo>> ScanStore::list() const {
     out.push_back(std::move(info));
   }
   if (ec) return fail(Errc::Io, dir.string() + ": cannot list: " + ec.message());
-  std::sort(out.begin(), out.end(), [](const ScanInfo& a, const ScanInfo& b) {
+  std::sort(out.begin(), out.end(), [](const StoredScan& a, const StoredScan& b) {
     if (a.id != b.id) return a.id > b.id;
     return a.state < b.state;
   });

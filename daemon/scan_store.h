@@ -85,7 +85,7 @@ struct RecoveryReport {
   std::string latest;         // id `latest` points at after recovery, "" = no scan
 };
 
-struct ScanInfo {
+struct StoredScan {
   enum class State { Complete, Failed };
   std::string id;
   State state = State::Complete;
@@ -205,7 +205,7 @@ class ScanStore {
   core::Result<void> record_failure(const std::string& id, const core::Error& error);
 
   // Complete scans and failed records, newest first. Errors: Io.
-  core::Result<std::vector<ScanInfo>> list() const;
+  core::Result<std::vector<StoredScan>> list() const;
 
   // "latest" or a scan id -> the complete scan's directory. Refused
   // (InvalidInput) for anything that is not exactly a scan id or "latest":

@@ -365,7 +365,7 @@ TEST_P(StoreFault, FailedScanLeavesOlderScansIntactAndARecord) {
   ASSERT_TRUE(list);
   ASSERT_EQ(list->size(), 3u);
   EXPECT_EQ((*list)[0].id, id);
-  EXPECT_EQ((*list)[0].state, ScanInfo::State::Failed);
+  EXPECT_EQ((*list)[0].state, StoredScan::State::Failed);
   EXPECT_EQ((*list)[0].error, "io");
   EXPECT_EQ((*list)[0].message, done.error().message);
 }
@@ -461,7 +461,7 @@ TEST(ScanStore, ListsNewestFirstWithFilesSizesAndFailures) {
   EXPECT_EQ((*list)[0].id, c);
   EXPECT_EQ((*list)[1].id, b);
   EXPECT_EQ((*list)[2].id, a);
-  EXPECT_EQ((*list)[1].state, ScanInfo::State::Failed);
+  EXPECT_EQ((*list)[1].state, StoredScan::State::Failed);
   EXPECT_EQ((*list)[1].error, "device");
   EXPECT_EQ((*list)[1].message, "depth camera lost");
   EXPECT_EQ((*list)[0].files, 2);  // model.obj + scan.json
