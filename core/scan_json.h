@@ -1,28 +1,59 @@
-// core/scan_json.h — scan.json, the description written beside every model
-// (DESIGN.md §2): id, time, software version, config digest, camera, timings
-// per stage (keyed by the stage names of core/stage.h) and counts.
+// core/scan_json.h — scan.json, the description written into every scan
+// directory (DESIGN.md §2):
+//
+//   {"format": "boothscan-scan", "version": 1,
+//    "id": "20261214-223015-042", "time": "2026-12-14T22:30:15.042Z",
+//    "software": {"name": "boothscan", "version": BOOTHSCAN_VERSION},
+//    "config_digest": "<given by the caller>",
+//    "camera": {"depth": {"backend","device","width","height"}, "color": {...}},
+//    "timings_ms": {"filter": 1.2, "segment": ..., ..., "write": ..., "total": ...},
+//    "counts": {"vertices","faces","curtain_edges","holes","holes_filled",
+//               "holes_too_long","occluders","samples","triangles","occlusion_frame"}}
+//
+// "timings_ms" has one key per core::Stage (core::stage_name), in pipeline
+// order, plus "total". "occlusion_frame" is the colour-frame index the hidden
+// surface was textured from, or null when no occlusion was recovered.
 #pragma once
 
-#include <cstdint>
+#include <chrono>
+#include <filesystem>
 #include <string>
 
+#include "core/error.h"
 #include "core/reconstructor.h"
 
 namespace boothscan::core {
 
-struct ScanInfo {
-  std::string id;
-  std::int64_t time_unix_ms = 0;  // when the capture was taken
-  std::string config_digest;      // "" = none (offline run without a config)
-  std::string camera;             // e.g. "replay:build/demo-recording" or "v4l2:/dev/v4l/by-id/..."
-  std::string source;             // what was modelled, e.g. the recording's path
-  int capture_frame = 0;
+inline constexpr int kScanJsonVersion = 1;
+
+struct CameraStreamInfo {
+  std::string backend;   // "v4l2", "libcamera", "replay"
+  std::string device;    // "/dev/v4l/by-id/...", a replay directory
+  int width = 0;
+  int height = 0;
 };
 
-// The JSON text (pretty, deterministic key order) of scan.json.
-std::string scan_json(const ScanInfo& info, const ReconstructStats& stats);
+struct CameraInfo {
+  CameraStreamInfo depth;
+  CameraStreamInfo color;
+};
 
-// ISO 8601 UTC with milliseconds, e.g. "2026-12-14T22:30:15.042Z".
-std::string iso8601_utc(std::int64_t unix_ms);
+struct ScanMeta {
+  std::string id;
+  std::chrono::system_clock::time_point time;   // the trigger time
+  std::string config_digest;                    // e.g. a hash of the effective config
+  CameraInfo camera;
+  ReconstructStats stats;                 // timings and counts of the run
+  int occlusion_frame = -1;                     // -1 = none
+};
+
+// The JSON text (pretty-printed, keys in the order above, newline-terminated).
+std::string scan_json_text(const ScanMeta& meta);
+
+// ISO 8601 UTC with milliseconds: "2026-12-14T22:30:15.042Z".
+std::string iso8601_utc(std::chrono::system_clock::time_point time);
+
+// Writes <dir>/scan.json atomically (tmp + fsync + rename). Errors: Io.
+Result<void> write_scan_json(const std::filesystem::path& dir, const ScanMeta& meta);
 
 }  // namespace boothscan::core

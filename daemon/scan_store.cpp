@@ -18,9 +18,15 @@
 
 #include "core/atomic_file.h"
 #include "core/image_io.h"
-#include "daemon/scan_json.h"
+#include "core/scan_json.h"
 
 namespace boothscan::daemon {
+using core::iso8601_utc;
+using core::ScanMeta;
+using core::scan_json_text;
+using core::write_scan_json;
+using core::CameraInfo;
+using core::CameraStreamInfo;
 namespace fs = std::filesystem;
 using core::Errc;
 using core::fail;

@@ -18,7 +18,7 @@
 // Writing a scan (the worker thread):
 //   auto w = store.begin(store.new_id());      // free-space check, mkdir <id>.partial/
 //   w->write_step(StoreStep::WriteFile, "model", [&](auto& dir) { return r.write(dir); });
-//   write_scan_json(w->partial_dir(), meta);    // daemon/scan_json.h
+//   write_scan_json(w->partial_dir(), meta);    // core/scan_json.h
 //   auto done = w->commit();                    // fsync, rename, fsync parent, latest, retention
 //   // on any error: w->fail(error) -> partial removed, <id>.failed.json written
 // A ScanWriter destroyed without commit() or fail() aborts (removes the partial).

@@ -171,24 +171,16 @@ int run_reconstruct(std::span<char*> args) {
     cleanup();
     return failed(written.error());
   }
-  core::ScanInfo info;
-  info.id = out_dir.filename().string();
-  info.time_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                          std::chrono::system_clock::now().time_since_epoch())
-                          .count();
-  info.camera = "recording";
-  info.source = fs::absolute(recording_dir).lexically_normal().string();
-  info.capture_frame = recording->capture_frame;
-  const std::string json = core::scan_json(info, *model->stats);
-  auto file = core::AtomicFile::create(partial / "scan.json");
-  if (!file) {
+  core::ScanMeta meta;
+  meta.id = out_dir.filename().string();
+  meta.time = std::chrono::system_clock::now();
+  const std::string source = fs::absolute(recording_dir).lexically_normal().string();
+  meta.camera.depth = {"recording", source, recording->depth_intrinsics.width, recording->depth_intrinsics.height};
+  meta.camera.color = {"recording", source, recording->color_intrinsics.width, recording->color_intrinsics.height};
+  meta.stats = *model->stats;
+  if (auto json = core::write_scan_json(partial, meta); !json) {
     cleanup();
-    return failed(file.error());
-  }
-  file->write(json);
-  if (auto done = file->commit(); !done) {
-    cleanup();
-    return failed(done.error());
+    return failed(json.error());
   }
   if (auto synced = core::fsync_directory(partial); !synced) {
     cleanup();

@@ -14,11 +14,17 @@
 #include <vector>
 
 #include "core/image_io.h"
-#include "daemon/scan_json.h"
+#include "core/scan_json.h"
 #include "daemon/scan_store.h"
 #include "tests/support/temp_dir.h"
 
 namespace boothscan::daemon {
+using core::iso8601_utc;
+using core::ScanMeta;
+using core::scan_json_text;
+using core::write_scan_json;
+using core::CameraInfo;
+using core::CameraStreamInfo;
 namespace {
 namespace fs = std::filesystem;
 

@@ -1,6 +1,6 @@
 // scan.json: every stage's timing under its stage name, the counts, the
 // software version, and the ISO 8601 time.
-#include "daemon/scan_json.h"
+#include "core/scan_json.h"
 
 #include <gtest/gtest.h>
 
@@ -11,6 +11,12 @@
 #include "tests/support/temp_dir.h"
 
 namespace boothscan::daemon {
+using core::iso8601_utc;
+using core::ScanMeta;
+using core::scan_json_text;
+using core::write_scan_json;
+using core::CameraInfo;
+using core::CameraStreamInfo;
 namespace {
 
 ScanMeta sample_meta() {

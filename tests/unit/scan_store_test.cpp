@@ -20,10 +20,16 @@
 
 #include "core/image_io.h"
 #include "core/recording.h"
-#include "daemon/scan_json.h"
+#include "core/scan_json.h"
 #include "tests/support/temp_dir.h"
 
 namespace boothscan::daemon {
+using core::iso8601_utc;
+using core::ScanMeta;
+using core::scan_json_text;
+using core::write_scan_json;
+using core::CameraInfo;
+using core::CameraStreamInfo;
 namespace {
 namespace fs = std::filesystem;
 using core::Errc;
