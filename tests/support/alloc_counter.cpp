@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <new>
 
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
 // glibc's real allocator entry points, which malloc() itself forwards to.
 extern "C" void* __libc_malloc(std::size_t);
 extern "C" void* __libc_calloc(std::size_t, std::size_t);
@@ -20,8 +21,10 @@ namespace {
 
 std::atomic<long> g_ours{0};
 std::atomic<long> g_libraries{0};
+std::atomic<long> g_bytes{0};
 
-inline void count(const void* caller) noexcept {
+inline void count(const void* caller, std::size_t bytes) noexcept {
+  g_bytes.fetch_add(static_cast<long>(bytes), std::memory_order_relaxed);
   const auto address = reinterpret_cast<std::uintptr_t>(caller);
   const bool ours = address >= reinterpret_cast<std::uintptr_t>(&__executable_start) &&
                     address < reinterpret_cast<std::uintptr_t>(&etext);
@@ -29,29 +32,24 @@ inline void count(const void* caller) noexcept {
 }
 
 void* counted_new(std::size_t n, const void* caller) {
-  count(caller);
+  count(caller, n);
   if (void* p = __libc_malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
 
 }  // namespace
 
-namespace boothscan::test {
-AllocationCounts allocation_counts() noexcept {
-  return {g_ours.load(std::memory_order_relaxed), g_libraries.load(std::memory_order_relaxed)};
-}
-}  // namespace boothscan::test
 
 extern "C" void* malloc(std::size_t n) {
-  count(__builtin_return_address(0));
+  count(__builtin_return_address(0), n);
   return __libc_malloc(n);
 }
 extern "C" void* calloc(std::size_t n, std::size_t size) {
-  count(__builtin_return_address(0));
+  count(__builtin_return_address(0), n * size);
   return __libc_calloc(n, size);
 }
 extern "C" void* realloc(void* p, std::size_t n) {
-  count(__builtin_return_address(0));
+  count(__builtin_return_address(0), n);
   return __libc_realloc(p, n);
 }
 extern "C" void free(void* p) { __libc_free(p); }
@@ -59,7 +57,7 @@ extern "C" void free(void* p) { __libc_free(p); }
 void* operator new(std::size_t n) { return counted_new(n, __builtin_return_address(0)); }
 void* operator new[](std::size_t n) { return counted_new(n, __builtin_return_address(0)); }
 void* operator new(std::size_t n, std::align_val_t a) {
-  count(__builtin_return_address(0));
+  count(__builtin_return_address(0), n);
   const std::size_t align = static_cast<std::size_t>(a);
   if (void* p = std::aligned_alloc(align, (n + align - 1) / align * align)) return p;
   throw std::bad_alloc();
@@ -70,3 +68,15 @@ void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
 void operator delete[](void* p, std::size_t) noexcept { __libc_free(p); }
 void operator delete(void* p, std::align_val_t) noexcept { __libc_free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
+#endif  // sanitizers
+
+namespace boothscan::test {
+AllocationCounts allocation_counts() noexcept {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  return {};
+#else
+  return {g_ours.load(std::memory_order_relaxed), g_libraries.load(std::memory_order_relaxed),
+          g_bytes.load(std::memory_order_relaxed)};
+#endif
+}
+}  // namespace boothscan::test

@@ -12,8 +12,17 @@ namespace boothscan::test {
 struct AllocationCounts {
   long ours = 0;       // called from code linked into this executable
   long libraries = 0;  // called from a shared library
+  long bytes = 0;      // requested in all
   long total() const noexcept { return ours + libraries; }
 };
+
+// False under AddressSanitizer, which owns malloc: then nothing is counted
+// and tests of allocation counts must skip.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+inline constexpr bool kAllocationCounting = false;
+#else
+inline constexpr bool kAllocationCounting = true;
+#endif
 
 // Counts since the start of the process (all threads).
 AllocationCounts allocation_counts() noexcept;
@@ -24,7 +33,7 @@ class AllocationScope {
   AllocationScope() noexcept : start_(allocation_counts()) {}
   AllocationCounts counts() const noexcept {
     const AllocationCounts now = allocation_counts();
-    return {now.ours - start_.ours, now.libraries - start_.libraries};
+    return {now.ours - start_.ours, now.libraries - start_.libraries, now.bytes - start_.bytes};
   }
 
  private:
