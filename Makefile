@@ -129,6 +129,7 @@ DAEMON_SRC := $(filter-out daemon/main.cpp,$(wildcard daemon/*.cpp))
 DAEMON_MAIN := $(wildcard daemon/main.cpp)
 UNIT_SRC := $(wildcard tests/unit/*_test.cpp)
 INTEG_SRC := $(wildcard tests/integration/*_test.cpp)
+SYSTEM_SRC := $(wildcard tests/system/*_test.cpp)
 TEST_SUPPORT_SRC := $(wildcard tests/support/*.cpp)
 ORACLE_SRC := $(wildcard tests/oracle/*_test.cpp)
 BENCH_SRC := $(wildcard tests/bench/*_bench.cpp)
@@ -144,6 +145,7 @@ BIN_CLI := $(BUILD)/bin/boothscan
 BIN_DAEMON := $(if $(DAEMON_MAIN),$(BUILD)/bin/boothscand)
 TEST_UNIT := $(if $(UNIT_SRC),$(BUILD)/tests/unit_tests)
 TEST_INTEG := $(if $(INTEG_SRC),$(BUILD)/tests/integration_tests)
+TEST_SYSTEM := $(if $(SYSTEM_SRC),$(BUILD)/tests/system_tests)
 TEST_ORACLE := $(patsubst tests/oracle/%.cpp,$(BUILD)/tests/%,$(ORACLE_SRC))
 BENCHES := $(patsubst tests/bench/%.cpp,$(BUILD)/bench/%,$(BENCH_SRC))
 
@@ -151,7 +153,7 @@ ALL_LIBS := $(LIB_DAEMON) $(LIB_HAL) $(LIB_SYNTH) $(LIB_CONFIG) $(LIB_CORE)
 LINK_LIBS := $(DAEMON_LIBS) $(HAL_LIBS) $(CONFIG_LIBS) $(CORE_LIBS) -lpthread
 
 .PHONY: all deps deps-arm64 test demo bench clean help install check-tests
-all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_ORACLE) $(BENCHES)
+all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_SYSTEM) $(TEST_ORACLE) $(BENCHES)
 
 $(BUILD)/obj/%.o: %.cpp
 	@mkdir -p $(@D)
@@ -190,6 +192,12 @@ $(BUILD)/tests/integration_tests: $(call obj,$(INTEG_SRC) $(TEST_SUPPORT_SRC)) $
 	@$(if $(Q),echo "  LD      $@")
 	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(INTEG_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS) $(LINK_LIBS) $(GTEST_LIBS)
 
+# System tests start build/bin/boothscand (and the CLI) as real processes.
+$(BUILD)/tests/system_tests: $(call obj,$(SYSTEM_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS) | $(BIN_CLI) $(BIN_DAEMON)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(SYSTEM_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS) $(LINK_LIBS) $(GTEST_LIBS)
+
 # The CGAL oracle: CGAL is a test-only dependency (never in the product).
 $(BUILD)/obj/tests/oracle/%.o: OPT := -O1
 $(BUILD)/tests/%_test: $(BUILD)/obj/tests/oracle/%_test.o $(ALL_LIBS)
@@ -218,7 +226,7 @@ test: deps
 	@$(MAKE) --no-print-directory check-tests
 
 check-tests: all
-	@tests/run_suites.sh $(TEST_UNIT) $(TEST_INTEG) $(TEST_ORACLE)
+	@tests/run_suites.sh $(TEST_UNIT) $(TEST_INTEG) $(TEST_SYSTEM) $(TEST_ORACLE)
 
 demo: deps
 	@$(MAKE) --no-print-directory $(BIN_CLI)
