@@ -19,3 +19,41 @@ if "$bin" reconstruct --help >/dev/null 2>&1; then
 else
   echo "demo: recording written to $recording"
 fi
+
+# 3. The booth itself: boothscand on config/boothscan.toml (replay of the
+#    recording above), state and socket under $build/demo-state, no root.
+daemon="$build/bin/boothscand"
+if [ -x "$daemon" ]; then
+  state="$build/demo-state"
+  rm -rf "$state"
+  mkdir -p "$state"
+  config="$state/boothscan.toml"
+  # The daemon refuses a config file group or others may write.
+  install -m 0600 config/boothscan.toml "$config"
+  set_args=(--set "replay.recording=\"$(realpath "$recording")\""
+            --set "storage.scans_dir=\"$(realpath "$state")/scans\""
+            --set "storage.state_dir=\"$(realpath "$state")\""
+            --set "control.socket=\"$(realpath "$state")/control.sock\""
+            --set 'control.group=""')
+  echo "demo: boothscand --config $config ${set_args[*]}"
+  "$daemon" --config "$config" "${set_args[@]}" 2>"$state/boothscand.log" &
+  pid=$!
+  trap 'kill $pid 2>/dev/null; wait $pid 2>/dev/null' EXIT
+  for _ in $(seq 100); do
+    [ -S "$state/control.sock" ] && break
+    kill -0 $pid 2>/dev/null || { echo "demo: boothscand exited:"; cat "$state/boothscand.log"; exit 1; }
+    sleep 0.1
+  done
+  sleep 1  # let the ring fill with a second of frames
+  echo "demo: boothscan capture --wait"
+  BOOTHSCAN_SOCKET="$state/control.sock" "$bin" capture --wait --socket "$state/control.sock" || {
+    echo "demo: capture failed; daemon log:"; cat "$state/boothscand.log"; exit 1; }
+  scan=$(readlink -f "$state/scans/latest")
+  echo "demo: scan written to $scan"
+  [ -f "$scan/preview.png" ] && echo "demo: preview at $scan/preview.png"
+  grep -o '"timings_ms"[^}]*}' "$scan/scan.json" | tr -d '\n' | sed 's/  */ /g'; echo
+  kill -TERM $pid
+  wait $pid && echo "demo: boothscand stopped (exit 0)"
+  trap - EXIT
+  echo "demo: daemon log in $state/boothscand.log"
+fi
