@@ -199,6 +199,11 @@ class ScanStore {
   // Errors: InvalidInput (not an id), Io (no space, mkdir), Busy (id exists).
   core::Result<ScanWriter> begin(const std::string& id);
 
+  // Writes <id>.failed.json for a scan that failed before or without a
+  // writer (e.g. begin() refused it for lack of space). ScanWriter::fail()
+  // calls this. Errors: InvalidInput (not an id), Io.
+  core::Result<void> record_failure(const std::string& id, const core::Error& error);
+
   // Complete scans and failed records, newest first. Errors: Io.
   core::Result<std::vector<ScanInfo>> list() const;
 
@@ -208,6 +213,12 @@ class ScanStore {
   // the entry is a symlink (other than `latest`, whose target must itself be
   // a plain scan id) or resolves outside scans_dir. NotFound is Io "no scan <id>".
   core::Result<std::filesystem::path> resolve(std::string_view name) const;
+
+  // A file inside a complete scan, for `get`: `scan` as for resolve(), `file`
+  // a relative path of plain names ("model.obj", "recording/depth/000000.png").
+  // Refused (InvalidInput): absolute paths, "", ".", "..", any component that
+  // is a symlink, anything that is not a regular file. Missing: Io.
+  core::Result<std::filesystem::path> resolve_file(std::string_view scan, std::string_view file) const;
 
   // True when `name` has the scan-id grammar.
   static bool is_scan_id(std::string_view name) noexcept;
