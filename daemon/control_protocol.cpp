@@ -48,7 +48,7 @@ std::string dump_line(const ojson& value) {
   return line;
 }
 
-ojson scan_json(const ScanInfo& scan, bool with_details) {
+ojson scan_json(const ScanReply& scan, bool with_details) {
   ojson out = ojson::object();
   out["scan"] = scan.id;
   out["path"] = scan.path;
@@ -235,9 +235,9 @@ std::string capture_accepted_response(std::string_view scan_id) {
   return dump_line(with_ok(std::move(out)));
 }
 
-std::string capture_done_response(const ScanInfo& scan) { return dump_line(with_ok(scan_json(scan, true))); }
+std::string capture_done_response(const ScanReply& scan) { return dump_line(with_ok(scan_json(scan, true))); }
 
-std::string get_response(const ScanInfo& scan) { return dump_line(with_ok(scan_json(scan, true))); }
+std::string get_response(const ScanReply& scan) { return dump_line(with_ok(scan_json(scan, true))); }
 
 std::string status_response(const StatusInfo& status) {
   ojson out = ojson::object();
@@ -255,7 +255,7 @@ std::string status_response(const StatusInfo& status) {
   return dump_line(with_ok(std::move(out)));
 }
 
-std::string list_response(const std::vector<ScanInfo>& scans) {
+std::string list_response(const std::vector<ScanReply>& scans) {
   ojson list = ojson::array();
   for (const auto& scan : scans) {
     ojson entry = scan_json(scan, false);

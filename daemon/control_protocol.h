@@ -112,7 +112,7 @@ inline std::string error_response(const ProtocolError& error) { return error_res
 std::string ok_response(const nlohmann::json& fields);
 
 // One complete scan, as list/get/capture report it.
-struct ScanInfo {
+struct ScanReply {
   std::string id;
   std::string path;  // absolute path of the scan directory (never the `latest` symlink)
   std::string time;  // ISO 8601 UTC, "2024-05-01T12:00:00Z"; "" = omitted
@@ -126,7 +126,7 @@ struct ScanInfo {
 std::string capture_accepted_response(std::string_view scan_id);
 
 // capture (wait=true), done: {"ok":true,"scan":ID,"path":P,"time":T,"timings_ms":{...},"vertices":N,"faces":N}
-std::string capture_done_response(const ScanInfo& scan);
+std::string capture_done_response(const ScanReply& scan);
 
 struct StatusInfo {
   std::string state;       // starting, ready, capturing, reconstructing, writing, degraded, stopping
@@ -145,10 +145,10 @@ struct StatusInfo {
 std::string status_response(const StatusInfo& status);
 
 // {"ok":true,"scans":[{"id":..,"path":..,"time":..},...]}  (timings omitted in the list)
-std::string list_response(const std::vector<ScanInfo>& scans);
+std::string list_response(const std::vector<ScanReply>& scans);
 
 // {"ok":true,"scan":ID,"path":P,"time":T,...}  (same fields as capture_done_response)
-std::string get_response(const ScanInfo& scan);
+std::string get_response(const ScanReply& scan);
 
 struct CalibrationInfo {
   int frames = 0;         // depth frames averaged
