@@ -774,7 +774,7 @@ void Daemon::Impl::on_worker() {
       else hooks.push_back(*hook);
     }
     if (waiter) {
-      ScanInfo info;
+      ScanReply info;
       info.id = outcome->id;
       info.path = outcome->path.string();
       if (auto got = storage->get(outcome->id)) info.time = got->time;
@@ -979,7 +979,7 @@ std::optional<std::string> Daemon::Impl::on_request(const Request& request, cons
     case Command::List: {
       auto list = storage->list_complete();
       if (!list) return error_response(ErrorCode::Io, list.error().message);
-      std::vector<ScanInfo> out;
+      std::vector<ScanReply> out;
       out.reserve(list->size());
       for (auto& s : *list) out.push_back({s.id, s.path, s.time, {}, -1, -1});
       return list_response(out);

@@ -31,6 +31,7 @@
 namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
+using Keys = std::map<std::string, std::string>;
 
 namespace {
 
@@ -46,13 +47,13 @@ fs::path daemon_bin() { return build_dir() / "bin" / "boothscand"; }
 
 // The recording every test replays: 160x120, one second at 30 fps.
 const fs::path& recording() {
-  static test::TempDir dir("daemon-recording");
+  static boothscan::test::TempDir dir("daemon-recording");
   static bool written = [] {
-    synth::SynthParams p;
+    boothscan::synth::SynthParams p;
     p.width = 160;
     p.height = 120;
     p.frames = 30;
-    auto r = synth::write_synth_recording(p, dir.path());
+    auto r = boothscan::synth::write_synth_recording(p, dir.path());
     if (!r) ADD_FAILURE() << "synth recording: " << r.error().message;
     return r.has_value();
   }();
@@ -69,11 +70,17 @@ std::string read_file(const fs::path& p) {
 
 class Booth {
  public:
-  explicit Booth(std::map<std::string, std::string> extra = {}) : dir_("daemon") {
+  explicit Booth(Keys extra = Keys{}) : dir_("daemon") {
     socket_ = dir_ / "control.sock";
     std::map<std::string, std::string> keys = {
         {"replay.recording", "\"" + recording().string() + "\""},
         {"replay.realtime", "true"},
+        {"camera.depth.backend", "\"replay\""},
+        {"camera.color.backend", "\"replay\""},
+        {"camera.depth.width", "160"},
+        {"camera.depth.height", "120"},
+        {"camera.color.width", "160"},
+        {"camera.color.height", "120"},
         {"replay.loop", "true"},
         {"ring.frames", "20"},
         {"ring.capture_frames", "10"},
@@ -262,7 +269,7 @@ class Booth {
   }
 
  private:
-  test::TempDir dir_;
+  boothscan::test::TempDir dir_;
   fs::path socket_;
   fs::path notify_path_;
   int notify_fd_ = -1;
@@ -276,7 +283,7 @@ json capture_wait(Booth& b) { return b.request(R"({"cmd":"capture","wait":true})
 
 TEST(Daemon, CaptureBySocketWritesACompleteScanAndLatest) {
   Booth b;
-  b.start_ready();
+  ASSERT_NO_FATAL_FAILURE(b.start_ready());
   const json r = capture_wait(b);
   ASSERT_TRUE(r.is_object()) << "no answer to capture; log:\n" << b.log();
   ASSERT_TRUE(r.value("ok", false)) << "capture failed: " << r.dump() << "\nlog:\n" << b.log();
@@ -292,7 +299,7 @@ TEST(Daemon, CaptureBySocketWritesACompleteScanAndLatest) {
 
 TEST(Daemon, Sigusr1TriggersAScan) {
   Booth b;
-  b.start_ready();
+  ASSERT_NO_FATAL_FAILURE(b.start_ready());
   ::kill(b.pid(), SIGUSR1);
   const auto end = Clock::now() + kScanTimeout;
   json s;
@@ -308,8 +315,8 @@ TEST(Daemon, Sigusr1TriggersAScan) {
 
 TEST(Daemon, SecondTriggerDuringAScanIsBusyWithAReason) {
   // A one-second countdown keeps the first scan in progress for certain.
-  Booth b({{"trigger.countdown_s", "1"}});
-  b.start_ready();
+  Booth b(Keys{{"trigger.countdown_s", "1"}});
+  ASSERT_NO_FATAL_FAILURE(b.start_ready());
   const json first = b.request(R"({"cmd":"capture"})");
   ASSERT_TRUE(first.value("ok", false)) << first.dump() << "\nlog:\n" << b.log();
   EXPECT_TRUE(first.value("accepted", false)) << first.dump();
@@ -339,7 +346,7 @@ TEST(Daemon, SecondTriggerDuringAScanIsBusyWithAReason) {
 
 TEST(Daemon, StatusReportsStateBackgroundScansAndVersion) {
   Booth b;
-  b.start_ready();
+  ASSERT_NO_FATAL_FAILURE(b.start_ready());
   const json s = b.request(R"({"cmd":"status"})");
   EXPECT_EQ(s.value("state", ""), "ready") << s.dump();
   EXPECT_FALSE(s.value("busy", true)) << s.dump();
@@ -354,22 +361,23 @@ TEST(Daemon, StatusReportsStateBackgroundScansAndVersion) {
 TEST(Daemon, SigtermDuringScanLeavesNoPartialScan) {
   for (const char* grace : {"0", "10000"}) {
     SCOPED_TRACE(std::string("daemon.shutdown_grace_ms = ") + grace);
-    Booth b({{"daemon.shutdown_grace_ms", grace}});
-    b.start_ready();
+    Booth b(Keys{{"daemon.shutdown_grace_ms", grace}});
+    ASSERT_NO_FATAL_FAILURE(b.start_ready());
     const json r = b.request(R"({"cmd":"capture"})");
     ASSERT_TRUE(r.value("ok", false)) << r.dump();
     EXPECT_EQ(b.stop(SIGTERM), 0) << "exit code after SIGTERM during a scan; log:\n" << b.log();
     EXPECT_TRUE(b.entries(".partial").empty()) << "a .partial directory was left behind";
     std::error_code ec;
-    if (fs::is_symlink(b.scans() / "latest", ec))
+    if (fs::is_symlink(b.scans() / "latest", ec)) {
       EXPECT_TRUE(fs::is_directory(b.scans() / "latest")) << "latest dangles";
+    }
     for (auto& id : b.entries("")) EXPECT_TRUE(fs::exists(b.scans() / id / "scan.json")) << id << " is incomplete";
   }
 }
 
 TEST(Daemon, SighupWithABadConfigKeepsTheOldOne) {
   Booth b;
-  b.start_ready();
+  ASSERT_NO_FATAL_FAILURE(b.start_ready());
   {
     std::ofstream out(b.config_path(), std::ios::app);
     out << "[ring]\nframes = 0\n";  // invalid (and a duplicate table)
@@ -389,7 +397,7 @@ TEST(Daemon, SighupWithABadConfigKeepsTheOldOne) {
 TEST(Daemon, NotifiesReadyWatchdogAndStopping) {
   Booth b;
   b.listen_notify();
-  b.start_ready({}, 200'000);
+  ASSERT_NO_FATAL_FAILURE(b.start_ready({}, 200'000));
   auto notes = b.notifications(std::chrono::milliseconds(600));
   auto has = [&](const std::string& s) { return std::find(notes.begin(), notes.end(), s) != notes.end(); };
   EXPECT_TRUE(has("READY=1")) << "no READY=1 on NOTIFY_SOCKET";
@@ -401,8 +409,8 @@ TEST(Daemon, NotifiesReadyWatchdogAndStopping) {
 }
 
 TEST(Daemon, RetentionKeepsExactlyKeepLast) {
-  Booth b({{"storage.keep_last", "2"}});
-  b.start_ready();
+  Booth b(Keys{{"storage.keep_last", "2"}});
+  ASSERT_NO_FATAL_FAILURE(b.start_ready());
   std::vector<std::string> ids;
   for (int i = 0; i < 4; ++i) {
     const json r = capture_wait(b);
@@ -420,7 +428,7 @@ TEST(Daemon, RetentionKeepsExactlyKeepLast) {
 
 TEST(Daemon, CalibrateSetsABackgroundThatSurvivesARestart) {
   Booth b;
-  b.start_ready();
+  ASSERT_NO_FATAL_FAILURE(b.start_ready());
   const json r = b.request(R"({"cmd":"calibrate"})", std::chrono::seconds(20));
   ASSERT_TRUE(r.value("ok", false)) << r.dump() << "\nlog:\n" << b.log();
   EXPECT_GT(r["background"].value("frames", 0), 0) << r.dump();
@@ -429,7 +437,7 @@ TEST(Daemon, CalibrateSetsABackgroundThatSurvivesARestart) {
   EXPECT_TRUE(s["background"].value("set", false)) << s.dump();
   EXPECT_GE(s["background"].value("age_s", -1.0), 0.0) << s.dump();
   EXPECT_EQ(b.stop(), 0);
-  b.start_ready();
+  ASSERT_NO_FATAL_FAILURE(b.start_ready());
   s = b.request(R"({"cmd":"status"})");
   EXPECT_TRUE(s["background"].value("set", false)) << "background not loaded at start: " << s.dump();
   EXPECT_EQ(b.stop(), 0);
