@@ -46,7 +46,7 @@ if [ -x "$daemon" ]; then
   done
   sleep 1  # let the ring fill with a second of frames
   echo "demo: boothscan capture --wait"
-  BOOTHSCAN_SOCKET="$state/control.sock" "$bin" capture --wait --socket "$state/control.sock" || {
+  "$bin" capture --wait --socket "$state/control.sock" || {
     echo "demo: capture failed; daemon log:"; cat "$state/boothscand.log"; exit 1; }
   scan=$(readlink -f "$state/scans/latest")
   echo "demo: scan written to $scan"
