@@ -28,9 +28,9 @@ core::ReconstructParams reconstruct_params(const config::Config& config) {
   p.sample.max_block_px = c.sample.max_block_px;
   p.sample.depth_tol_mm = c.sample.depth_tolerance_mm;
   p.silhouette.step_px = c.silhouette.resample_px;
-  p.smooth_iterations = c.smooth.taubin_iterations;
-  p.smooth_lambda = c.smooth.taubin_lambda;
-  p.smooth_mu = c.smooth.taubin_mu;
+  p.smooth.iterations = c.smooth.taubin_iterations;
+  p.smooth.lambda = c.smooth.taubin_lambda;
+  p.smooth.mu = c.smooth.taubin_mu;
   return p;
 }
 
