@@ -61,22 +61,22 @@ std::string Storage::recovery_summary() const {
 
 core::Result<std::string> Storage::new_id() { return store_->new_id(); }
 
-core::Result<std::vector<StoredScan>> Storage::list_complete() const {
+core::Result<std::vector<ScanEntry>> Storage::list_complete() const {
   auto all = store_->list();
   if (!all) return std::unexpected(all.error());
-  std::vector<StoredScan> out;
+  std::vector<ScanEntry> out;
   out.reserve(all->size());
   // list() is newest first; the control protocol lists oldest first.
   for (auto it = all->rbegin(); it != all->rend(); ++it)
-    if (it->state == ScanInfo::State::Complete) out.push_back({it->id, it->path.string(), it->time});
+    if (it->state == StoredScan::State::Complete) out.push_back({it->id, it->path.string(), it->time});
   return out;
 }
 
-core::Result<StoredScan> Storage::get(std::string_view name) const {
+core::Result<ScanEntry> Storage::get(std::string_view name) const {
   auto path = store_->resolve(name);
   if (!path) return std::unexpected(path.error());
   std::string id = path->filename().string();
-  return StoredScan{id, path->string(), ScanStore::id_time(id)};
+  return ScanEntry{id, path->string(), ScanStore::id_time(id)};
 }
 
 // ------------------------------------------------------------------ Worker

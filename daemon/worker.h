@@ -50,7 +50,7 @@ class ScanStore;
 core::ReconstructParams reconstruct_params(const config::Config& config);
 
 // A stored scan as the loop reports it (list, get, status).
-struct StoredScan {
+struct ScanEntry {
   std::string id;
   std::string path;  // absolute scan directory
   std::string time;  // ISO 8601 UTC
@@ -69,9 +69,9 @@ class Storage {
   std::string recovery_summary() const;
   core::Result<std::string> new_id();
   // Complete scans, oldest first (failed records are left out).
-  core::Result<std::vector<StoredScan>> list_complete() const;
+  core::Result<std::vector<ScanEntry>> list_complete() const;
   // "latest" or an id. Errors: InvalidInput (not an id), Io (no such scan).
-  core::Result<StoredScan> get(std::string_view name) const;
+  core::Result<ScanEntry> get(std::string_view name) const;
 
  private:
   Storage() = default;
