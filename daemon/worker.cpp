@@ -6,7 +6,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "daemon/scan_json.h"
+#include "core/scan_json.h"
 #include "daemon/scan_store.h"
 #include "hal/clock.h"
 
@@ -251,7 +251,7 @@ ScanOutcome Worker::run_job() {
     if (!rec) return failed(rec.error());
   }
 
-  ScanMeta meta;
+  core::ScanMeta meta;
   meta.id = job_.id;
   meta.time = job_.trigger_time;
   meta.config_digest = job_.config_digest;
@@ -263,7 +263,7 @@ ScanOutcome Worker::run_job() {
   meta.stats.timings = out.timings;
   meta.occlusion_frame = -1;
   auto json = writer->write_step(StoreStep::WriteFile, "scan.json",
-                                 [&](const std::filesystem::path& dir) { return write_scan_json(dir, meta); });
+                                 [&](const std::filesystem::path& dir) { return core::write_scan_json(dir, meta); });
   if (!json) return failed(json.error());
 
   if (cancel_.load()) {

@@ -51,10 +51,10 @@ class FakeHandler : public ControlHandler {
         return status_response(status);
       }
       case Command::List:
-        return list_response({ScanInfo{"scan-a", scan_dir + "/scan-a"}, ScanInfo{"scan-b", scan_dir + "/scan-b"}});
+        return list_response({ScanReply{"scan-a", scan_dir + "/scan-a"}, ScanReply{"scan-b", scan_dir + "/scan-b"}});
       case Command::Get:
         if (request.id != "latest" && request.id != "scan-b") return error_response(ErrorCode::NotFound, "no scan " + request.id);
-        return get_response(ScanInfo{"scan-b", scan_dir + "/scan-b"});
+        return get_response(ScanReply{"scan-b", scan_dir + "/scan-b"});
       case Command::Capture:
         if (busy) return error_response(ErrorCode::Busy, "a scan is running");
         if (!request.wait) return capture_accepted_response("scan-c");
@@ -72,7 +72,7 @@ class FakeHandler : public ControlHandler {
   }
 
   bool busy = false;
-  std::string deferred_answer = capture_done_response(ScanInfo{"scan-c", "/x/scan-c", "", {{"filter", 12}}});
+  std::string deferred_answer = capture_done_response(ScanReply{"scan-c", "/x/scan-c", "", {{"filter", 12}}});
   std::string scan_dir = "/nonexistent";
   std::vector<Peer> peers;
   std::vector<Command> commands;
@@ -308,7 +308,7 @@ TEST(ControlServer, ClientWaitingForADeferredReplyIsNotIdle) {
   h.pump_until([] { return false; }, 400);  // four idle timeouts
   c.poll_line();
   ASSERT_FALSE(c.eof) << "a client waiting for its capture was dropped as idle";
-  EXPECT_TRUE(h.server->reply(h.handler.waiting[0], capture_done_response(ScanInfo{"scan-c", "/x/scan-c"})));
+  EXPECT_TRUE(h.server->reply(h.handler.waiting[0], capture_done_response(ScanReply{"scan-c", "/x/scan-c"})));
   ASSERT_TRUE(h.pump_until([&] { return c.poll_line(); }));
   EXPECT_EQ(json::parse(c.take_line())["scan"], "scan-c");
 }
@@ -343,8 +343,8 @@ TEST(ControlServer, DeferredReplyToAClientThatLeftIsDropped) {
   c.reset();
   ASSERT_TRUE(h.pump_until([&] { return !h.handler.disconnected.empty(); })) << "disconnect not noticed";
   EXPECT_EQ(h.handler.disconnected[0], gone);
-  EXPECT_FALSE(h.server->reply(gone, capture_done_response(ScanInfo{"s", "/p"})));
-  EXPECT_FALSE(h.server->reply(12345, capture_done_response(ScanInfo{"s", "/p"})));
+  EXPECT_FALSE(h.server->reply(gone, capture_done_response(ScanReply{"s", "/p"})));
+  EXPECT_FALSE(h.server->reply(12345, capture_done_response(ScanReply{"s", "/p"})));
   TestClient next(h.server->path());
   EXPECT_EQ(exchange(h, next, "{\"cmd\":\"status\"}\n")["ok"], true);
 }

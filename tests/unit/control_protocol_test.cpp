@@ -158,7 +158,7 @@ TEST(ControlProtocol, CoreErrorsMapToScanCodes) {
 }
 
 TEST(ControlProtocol, CaptureDoneCarriesScanPathAndTimingsInOrder) {
-  ScanInfo scan{"s1", "/scans/s1", "2024-05-01T12:00:00Z", {{"filter", 3.5}, {"segment", 1.0}, {"bridge", 2}}, 1000, 1900};
+  ScanReply scan{"s1", "/scans/s1", "2024-05-01T12:00:00Z", {{"filter", 3.5}, {"segment", 1.0}, {"bridge", 2}}, 1000, 1900};
   const std::string line = capture_done_response(scan);
   json doc = parse_line(line);
   EXPECT_EQ(doc["ok"], true);
@@ -173,7 +173,7 @@ TEST(ControlProtocol, CaptureDoneCarriesScanPathAndTimingsInOrder) {
 }
 
 TEST(ControlProtocol, OptionalScanFieldsAreOmittedNotFaked) {
-  json doc = parse_line(get_response(ScanInfo{"s2", "/scans/s2"}));
+  json doc = parse_line(get_response(ScanReply{"s2", "/scans/s2"}));
   EXPECT_FALSE(doc.contains("time"));
   EXPECT_FALSE(doc.contains("timings_ms"));
   EXPECT_FALSE(doc.contains("vertices"));
@@ -211,7 +211,7 @@ TEST(ControlProtocol, StatusReportsBackgroundAgeOnlyWhenSet) {
 }
 
 TEST(ControlProtocol, ListGivesIdAndPathPerScan) {
-  json doc = parse_line(list_response({ScanInfo{"a", "/s/a", "t1"}, ScanInfo{"b", "/s/b"}}));
+  json doc = parse_line(list_response({ScanReply{"a", "/s/a", "t1"}, ScanReply{"b", "/s/b"}}));
   ASSERT_TRUE(doc["scans"].is_array());
   ASSERT_EQ(doc["scans"].size(), 2u);
   EXPECT_EQ(doc["scans"][0]["id"], "a");
