@@ -3,13 +3,14 @@
 #   make            build everything (libraries, boothscan, boothscand, tests)
 #   make deps       install the Debian packages the build and tests need (idempotent)
 #   make test       deps + build + run every test suite (the README's test command)
+#   make test-vm    the hal tests against real kernel drivers in a QEMU guest
 #   make demo       deps + build + run the main job on the bundled default
 #   make bench      build and run the benchmarks (figures printed, nothing asserted)
 #   make install    install into $(DESTDIR)$(PREFIX)
 #
 # Variables: V=1 (show commands), CROSS_COMPILE=aarch64-linux-gnu- (arm64),
 # BUILD=dir (object tree, default build/ or build/arm64/), PREFIX, DESTDIR,
-# SANITIZE=address,undefined.
+# SANITIZE=address,undefined, VM_TESTS=0 (make test without test-vm).
 
 SHELL := /bin/bash
 .DEFAULT_GOAL := all
@@ -128,6 +129,7 @@ INTEG_SRC := $(wildcard tests/integration/*_test.cpp)
 TEST_SUPPORT_SRC := $(wildcard tests/support/*.cpp)
 ORACLE_SRC := $(wildcard tests/oracle/*_test.cpp)
 BENCH_SRC := $(wildcard tests/bench/*_bench.cpp)
+VM_GUEST_SRC := $(wildcard tests/vm_guest/*_test.cpp)
 
 obj = $(patsubst %.cpp,$(BUILD)/obj/%.o,$(1))
 
@@ -142,12 +144,13 @@ TEST_UNIT := $(if $(UNIT_SRC),$(BUILD)/tests/unit_tests)
 TEST_INTEG := $(if $(INTEG_SRC),$(BUILD)/tests/integration_tests)
 TEST_ORACLE := $(patsubst tests/oracle/%.cpp,$(BUILD)/tests/%,$(ORACLE_SRC))
 BENCHES := $(patsubst tests/bench/%.cpp,$(BUILD)/bench/%,$(BENCH_SRC))
+TEST_VM_GUEST := $(if $(VM_GUEST_SRC),$(BUILD)/tests/vm_guest_tests)
 
 ALL_LIBS := $(LIB_DAEMON) $(LIB_HAL) $(LIB_SYNTH) $(LIB_CONFIG) $(LIB_CORE)
 LINK_LIBS := $(DAEMON_LIBS) $(HAL_LIBS) $(CONFIG_LIBS) $(CORE_LIBS) -lpthread
 
-.PHONY: all deps deps-arm64 test demo bench clean help install check-tests
-all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_ORACLE) $(BENCHES)
+.PHONY: all deps deps-arm64 test test-vm demo bench clean help install check-tests
+all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_ORACLE) $(BENCHES) $(TEST_VM_GUEST)
 
 $(BUILD)/obj/%.o: %.cpp
 	@mkdir -p $(@D)
@@ -186,6 +189,12 @@ $(BUILD)/tests/integration_tests: $(call obj,$(INTEG_SRC) $(TEST_SUPPORT_SRC)) $
 	@$(if $(Q),echo "  LD      $@")
 	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(INTEG_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS) $(LINK_LIBS) $(GTEST_LIBS)
 
+# Runs only inside the QEMU guest of tests/vm/run.sh (real vivid, vimc, gpio-sim).
+$(BUILD)/tests/vm_guest_tests: $(call obj,$(VM_GUEST_SRC)) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(VM_GUEST_SRC)) $(ALL_LIBS) $(LINK_LIBS) $(GTEST_LIBS)
+
 # The CGAL oracle: CGAL is a test-only dependency (never in the product).
 $(BUILD)/obj/tests/oracle/%.o: OPT := -O1
 $(BUILD)/tests/%_test: $(BUILD)/obj/tests/oracle/%_test.o $(ALL_LIBS)
@@ -210,8 +219,16 @@ DEB_ALL := $(DEB_BUILD) $(DEB_TEST)
 deps:
 	@tools/install_deps.sh $(DEB_ALL)
 
+# VM_TESTS=0 leaves out the kernel-driver tests (tests/vm/run.sh; a few minutes).
+VM_TESTS ?= 1
 test: deps
 	@$(MAKE) --no-print-directory check-tests
+	@$(if $(filter 1,$(VM_TESTS)),$(MAKE) --no-print-directory test-vm)
+
+# Boots Debian's kernel under QEMU and runs $(TEST_VM_GUEST) against vivid,
+# vimc and gpio-sim; prints a SKIP line and succeeds where the machine cannot.
+test-vm: $(TEST_VM_GUEST)
+	@tests/vm/run.sh
 
 check-tests: all
 	@tests/run_suites.sh $(TEST_UNIT) $(TEST_INTEG) $(TEST_ORACLE)
@@ -231,6 +248,6 @@ clean:
 	rm -rf build
 
 help:
-	@sed -n '2,14p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '2,13p' Makefile | sed 's/^# \{0,1\}//'
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
