@@ -1,0 +1,48 @@
+#!/bin/bash
+# tests/vm/guest_init.sh REPO_ROOT — PID 1 of the guest after switch_root
+# onto the host's root (read-only over 9p).
+#
+# Gives the guest writable /run and /tmp, mounts the results share (virtio
+# tag "results", read-write) at /tmp/vm-out, configfs, starts udevd (libcamera
+# finds cameras only through udev's database), then runs
+# build/tests/vm_guest_tests with the arguments in /tmp/vm-out/args and
+# writes its exit code to /tmp/vm-out/rc. Always powers the guest off.
+repo=$1
+export PATH=/usr/sbin:/usr/bin:/sbin:/bin
+export HOME=/tmp LANG=C.UTF-8
+
+finish() {
+  echo "VM-GUEST-RC: $1"
+  echo "$1" > /tmp/vm-out/rc 2>/dev/null
+  sync
+  umount /tmp/vm-out 2>/dev/null
+  /bin/busybox poweroff -f
+  echo o > /proc/sysrq-trigger
+}
+
+mount -t tmpfs -o mode=0755 tmpfs /run
+mount -t tmpfs -o mode=1777 tmpfs /tmp
+mkdir -p /tmp/vm-out /dev/pts /dev/shm
+mount -t 9p -o trans=virtio,version=9p2000.L,msize=262144 results /tmp/vm-out || finish setup-failed
+mount -t configfs configfs /sys/kernel/config || finish setup-failed
+mount -t devpts devpts /dev/pts
+mount -t tmpfs tmpfs /dev/shm
+
+echo "VM-GUEST: kernel $(uname -r), $(nproc) CPUs"
+start_s=$(date +%s)
+/lib/systemd/systemd-udevd --daemon --resolve-names=never 2>/dev/null || finish udevd-failed
+udevadm trigger --type=subsystems --action=add
+udevadm trigger --type=devices --action=add
+udevadm settle --timeout=120
+echo "VM-GUEST: udev settled in $(( $(date +%s) - start_s )) s"
+
+args=()
+if [ -f /tmp/vm-out/args ]; then
+  mapfile -t args < /tmp/vm-out/args
+fi
+cd /tmp || finish setup-failed
+# libcamera logs every pipeline step at INFO; keep warnings and errors.
+export LIBCAMERA_LOG_LEVELS='*:WARN'
+"$repo/build/tests/vm_guest_tests" --gtest_color=no --gtest_output=xml:/tmp/vm-out/vm_guest_tests.xml "${args[@]}" \
+  2>&1 | tee /tmp/vm-out/vm_guest_tests.log
+finish "${PIPESTATUS[0]}"
