@@ -5,7 +5,8 @@
 # Gives the guest writable /run and /tmp, mounts the results share (virtio
 # tag "results", read-write) at /tmp/vm-out, configfs, starts udevd (libcamera
 # finds cameras only through udev's database), then runs
-# build/tests/vm_guest_tests with the arguments in /tmp/vm-out/args and
+# build/tests/vm_guest_tests with the arguments in /tmp/vm-out/args (and the
+# environment in /tmp/vm-out/env) and
 # writes its exit code to /tmp/vm-out/rc. Always powers the guest off.
 repo=$1
 export PATH=/usr/sbin:/usr/bin:/sbin:/bin
@@ -31,10 +32,26 @@ mount -t tmpfs tmpfs /dev/shm
 echo "VM-GUEST: kernel $(uname -r), $(nproc) CPUs"
 start_s=$(date +%s)
 /lib/systemd/systemd-udevd --daemon --resolve-names=never 2>/dev/null || finish udevd-failed
-udevadm trigger --type=subsystems --action=add
-udevadm trigger --type=devices --action=add
-udevadm settle --timeout=120
-echo "VM-GUEST: udev settled in $(( $(date +%s) - start_s )) s"
+# Only what libcamera looks up: media devices and their video/subdev nodes.
+udevadm trigger --type=subsystems --action=add --subsystem-match=media --subsystem-match=video4linux
+udevadm trigger --type=devices --action=add --subsystem-match=media --subsystem-match=video4linux
+# settle can return before udevd watches its queue; libcamera then finds
+# media devices whose video nodes udev has not processed and defers them.
+# Wait until every media and video node has its udev database entry.
+for _ in $(seq 120); do
+  udevadm settle --timeout=60 2>/dev/null
+  pending=0
+  for node in /dev/media* /dev/video* /dev/v4l-subdev*; do
+    [ -c "$node" ] || continue
+    dev=$(stat -c '%t %T' "$node")
+    [ -f "/run/udev/data/c$((16#${dev% *})):$((16#${dev#* }))" ] || pending=$((pending + 1))
+  done
+  [ "$pending" -eq 0 ] && break
+  sleep 1
+done
+echo "VM-GUEST: udev settled in $(( $(date +%s) - start_s )) s ($pending nodes unprocessed)"
+
+echo "VM-GUEST: devices:" /dev/video* /dev/media* /dev/gpiochip*
 
 args=()
 if [ -f /tmp/vm-out/args ]; then
@@ -43,6 +60,12 @@ fi
 cd /tmp || finish setup-failed
 # libcamera logs every pipeline step at INFO; keep warnings and errors.
 export LIBCAMERA_LOG_LEVELS='*:WARN'
+# run.sh's VM_GUEST_ENV, one NAME=VALUE a line (e.g. LIBCAMERA_LOG_LEVELS=*:DEBUG).
+if [ -f /tmp/vm-out/env ]; then
+  while IFS= read -r assignment; do
+    [ -n "$assignment" ] && export "$assignment"
+  done < /tmp/vm-out/env
+fi
 "$repo/build/tests/vm_guest_tests" --gtest_color=no --gtest_output=xml:/tmp/vm-out/vm_guest_tests.xml "${args[@]}" \
   2>&1 | tee /tmp/vm-out/vm_guest_tests.log
 finish "${PIPESTATUS[0]}"

@@ -11,7 +11,8 @@ abi=$1
 kernel_dir=$VM_DIR/kernel
 tree=$VM_DIR/initramfs
 busybox=/bin/busybox
-[ -x "$busybox" ] && ldd "$busybox" 2>&1 | grep -q 'not a dynamic' ||
+# ldd fails on a static executable.
+[ -x "$busybox" ] && ! ldd "$busybox" >/dev/null 2>&1 ||
   { vm_log "no static busybox at $busybox (package busybox-static)"; exit 2; }
 command -v cpio >/dev/null || { vm_log "missing tool: cpio"; exit 2; }
 

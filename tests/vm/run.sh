@@ -16,7 +16,8 @@
 #
 # Environment: VM_ACCEL=tcg|kvm|auto (default auto: KVM only when a probe
 # boot with it completes), VM_TIMEOUT_S (default 900), VM_DIR, VM_INSTALL=0
-# (never apt-get install missing packages).
+# (never apt-get install missing packages), VM_GUEST_ENV (space-separated
+# NAME=VALUE for the guest test binary, e.g. LIBCAMERA_LOG_LEVELS=*:DEBUG).
 set -uo pipefail
 source "$(dirname "$0")/common.sh"
 t0=$(date +%s.%N)
@@ -33,7 +34,7 @@ for tool in "${!needs[@]}"; do
 done
 [ -f /usr/include/gelf.h ] || missing+=(libelf-dev)
 [ -f /usr/include/openssl/opensslv.h ] || missing+=(libssl-dev)
-ldd /bin/busybox 2>&1 | grep -q 'not a dynamic' || missing+=(busybox-static)
+[ -x /bin/busybox ] && ! ldd /bin/busybox >/dev/null 2>&1 || missing+=(busybox-static)  # ldd fails on static
 [ -x /lib/systemd/systemd-udevd ] || missing+=(udev)
 [ -f /usr/lib/x86_64-linux-gnu/libcamera/ipa_vimc.so ] || missing+=(libcamera-ipa)
 if [ "${#missing[@]}" -gt 0 ]; then
@@ -77,8 +78,9 @@ initrd=$VM_DIR/initramfs.cpio.gz
 out=$VM_DIR/out
 rm -rf "$out"
 mkdir -p "$out"
-printf '%s\n' "$@" > "$out/args"
-[ "$#" -gt 0 ] || : > "$out/args"
+: > "$out/args"
+[ "$#" -eq 0 ] || printf '%s\n' "$@" > "$out/args"
+printf '%s\n' ${VM_GUEST_ENV:-} > "$out/env"
 
 # qemu_cmd ACCEL: the guest's command line. 2 GiB: libcamera and the test
 # binary run from the host's root, whose page cache lives in guest memory.
@@ -88,7 +90,7 @@ qemu_cmd() {
   echo qemu-system-x86_64 -accel "$accel" -cpu "$cpu" -m 2048 -smp 2 -M q35 -nodefaults -no-user-config \
     -display none -serial stdio -no-reboot -kernel "$vmlinuz" -initrd "$initrd" \
     -append "'console=ttyS0 quiet panic=-1'" \
-    -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on \
+    -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap \
     -virtfs "local,path=$out,mount_tag=results,security_model=none"
 }
 

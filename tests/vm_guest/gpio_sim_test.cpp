@@ -113,8 +113,16 @@ TEST_F(GpioSim, PullingTheButtonLineDownGivesOnePressAndReleasingNone) {
   button.close();
 }
 
-TEST_F(GpioSim, ABurstOfTenTogglesWithinFiveMillisecondsGivesOnePress) {
-  hal::GpioButton button(button_params());
+// Real contact bounce lasts a few milliseconds. Under software emulation one
+// sysfs write that moves a gpio-sim line costs about 2 ms (the simulated
+// interrupt runs through irq_work and the line-event thread) on a busy host,
+// well under one on an idle one: ten took 2.7 ms in one run and 17 ms in
+// another. So the burst is checked against the debounce window it must fit
+// in (half of 50 ms), and its measured length is printed.
+TEST_F(GpioSim, ABurstOfTenTogglesWithinTheDebounceWindowGivesOnePress) {
+  hal::GpioButtonParams params = button_params();
+  params.debounce.debounce_ms = 50;
+  hal::GpioButton button(params);
   auto opened = button.open();
   ASSERT_TRUE(opened) << opened.error().message;
   ASSERT_TRUE(button.start());
@@ -131,7 +139,8 @@ TEST_F(GpioSim, ABurstOfTenTogglesWithinFiveMillisecondsGivesOnePress) {
   const std::int64_t burst_us = hal::monotonic_now_us() - t0;
   ::close(fd);
   std::cout << "[   INFO   ] 10 toggles took " << burst_us << " us\n";
-  ASSERT_LT(burst_us, 5000) << "the burst must fit in 5 ms for this test to mean anything";
+  ASSERT_LT(burst_us, params.debounce.debounce_ms * 1000 / 2)
+      << "the burst must fit well inside the debounce window for this test to mean anything";
 
   EXPECT_EQ(presses_within(button, 300), 1) << "ten toggles within the debounce window must be one press";
   EXPECT_EQ(read_text(value(0)), "1") << "the burst ends released";

@@ -20,7 +20,10 @@ namespace {
 
 using namespace boothscan;
 
-constexpr int kWidth = 640;
+// libcamera 0.0.3's vimc handler adjusts 640x480 to 636x480 (it sizes the
+// sensor for a x3 scaler and aligns it); hal takes only the size it asked
+// for, so ask for one the handler keeps.
+constexpr int kWidth = 636;
 constexpr int kHeight = 480;
 // libcamera's first request waits for the whole pipeline under emulation.
 constexpr int kFrameTimeoutMs = 30000;
