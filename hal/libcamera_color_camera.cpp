@@ -279,7 +279,7 @@ core::Result<void> LibcameraColorCamera::open() {
     return core::fail(core::Errc::Device, m.name + ": cannot generate a stream configuration");
   }
   const Candidate* chosen = nullptr;
-  std::string offers;
+  std::string offers, nearest;
   for (const Candidate& c : kCandidates) {
     if (forced != nullptr && &c != forced) continue;
     lc::StreamConfiguration& sc = m.config->at(0);
@@ -293,13 +293,17 @@ core::Result<void> LibcameraColorCamera::open() {
       chosen = &c;
       break;
     }
+    // The formats' ranges can claim any size (vimc: "(48x48)-(4096x2160)/(+1,+1)")
+    // while validate() still adjusts it: name what it adjusted to.
+    if (sc.pixelFormat == c.format && nearest.empty()) nearest = sc.pixelFormat.toString() + " " + sc.size.toString();
   }
   if (chosen == nullptr) {
     const std::string wanted = (forced ? std::string(forced->name) + " " : std::string()) + std::to_string(p.width) +
                                "x" + std::to_string(p.height);
     m.release_all();
-    return core::fail(core::Errc::Device, m.name + ": " + wanted + " not offered; offers: " +
-                                              (offers.empty() ? std::string("nothing usable") : offers));
+    return core::fail(core::Errc::Device, m.name + ": " + wanted + " not offered" +
+                                              (nearest.empty() ? std::string() : " (adjusted to " + nearest + ")") +
+                                              "; offers: " + (offers.empty() ? std::string("nothing usable") : offers));
   }
   if (chosen->conversion == Conversion::Mjpeg && !m.mjpeg.valid()) {
     m.release_all();

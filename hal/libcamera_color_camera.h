@@ -20,8 +20,9 @@
 // YUYV, NV12 (BT.601 limited range, hal/pixel_formats.h), MJPEG.
 //
 // open() errors: Device ("libcamera: no camera matches 'imx708'
-// (cameras: /base/soc/i2c0mux/i2c@1/imx708@1a)", "...: 1280x720 not offered;
-// offers: NV12 640x480..4608x2592, ..."), Busy (acquire failed: another
+// (cameras: /base/soc/i2c0mux/i2c@1/imx708@1a)", "...: 1280x720 not offered
+// (adjusted to NV12 1280x736); offers: NV12 640x480..4608x2592, ...", the
+// parenthesis naming what libcamera's validate() would give), Busy (acquire failed: another
 // process holds the camera). read() as hal/camera.h; NoDevice once after the
 // camera's disconnected signal or a failed queueRequest; Timeout from
 // check_stall(). Timestamps: the frame's sensor timestamp when within 10 s of
