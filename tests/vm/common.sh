@@ -28,6 +28,6 @@ vm_log() {
 # The kernel ABI name ("6.1.0-58-amd64") of the meta package's current
 # dependency, or nothing when the package index does not know it.
 vm_kernel_abi() {
-  apt-cache depends "linux-image-$VM_FLAVOUR" 2>/dev/null |
-    sed -n "s/^ *Depends: linux-image-\([0-9][^ ]*-$VM_FLAVOUR\)\$/\1/p" | head -1
+  { apt-cache depends "linux-image-$VM_FLAVOUR" 2>/dev/null |
+    sed -n "s/^ *Depends: linux-image-\([0-9][^ ]*-$VM_FLAVOUR\)\$/\1/p" | head -1; } || true
 }

@@ -21,9 +21,9 @@ if [ -f "$stamp" ]; then
   exit 0
 fi
 
-version=$(apt-cache show "linux-image-$abi" | sed -n 's/^Version: //p' | head -1)
-common=$(apt-cache depends "linux-headers-$abi" | sed -n 's/^ *Depends: \(linux-headers-[^ ]*-common\)$/\1/p' | head -1)
-kbuild=$(apt-cache depends "linux-headers-$abi" | sed -n 's/^ *Depends: \(linux-kbuild-[^ ]*\)$/\1/p' | head -1)
+version=$(apt-cache show "linux-image-$abi" | sed -n 's/^Version: //p' | head -1 || true)
+common=$(apt-cache depends "linux-headers-$abi" | sed -n 's/^ *Depends: \(linux-headers-[^ ]*-common\)$/\1/p' | head -1 || true)
+kbuild=$(apt-cache depends "linux-headers-$abi" | sed -n 's/^ *Depends: \(linux-kbuild-[^ ]*\)$/\1/p' | head -1 || true)
 series=${abi%%.0-*}            # "6.1"
 source_pkg=linux-source-$series
 [ -n "$version" ] && [ -n "$common" ] && [ -n "$kbuild" ] ||

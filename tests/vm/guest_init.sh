@@ -51,7 +51,9 @@ for _ in $(seq 120); do
 done
 echo "VM-GUEST: udev settled in $(( $(date +%s) - start_s )) s ($pending nodes unprocessed)"
 
-echo "VM-GUEST: devices:" /dev/video* /dev/media* /dev/gpiochip*
+shopt -s nullglob
+echo "VM-GUEST: devices:" /dev/video* /dev/media* /dev/v4l-subdev*
+shopt -u nullglob
 
 args=()
 if [ -f /tmp/vm-out/args ]; then
