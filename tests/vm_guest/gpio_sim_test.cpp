@@ -113,13 +113,32 @@ TEST_F(GpioSim, PullingTheButtonLineDownGivesOnePressAndReleasingNone) {
   button.close();
 }
 
-// Real contact bounce lasts a few milliseconds. Under software emulation one
-// sysfs write that moves a gpio-sim line costs about 2 ms (the simulated
-// interrupt runs through irq_work and the line-event thread) on a busy host,
-// well under one on an idle one: ten took 2.7 ms in one run and 17 ms in
-// another. So the burst is checked against the debounce window it must fit
-// in (half of 50 ms), and its measured length is printed.
-TEST_F(GpioSim, ABurstOfTenTogglesWithinTheDebounceWindowGivesOnePress) {
+// Writes `count` alternating levels to a line's pull, starting with
+// `first_down` ? pull-down : pull-up, as fast as sysfs takes them; the
+// microseconds it took.
+std::int64_t toggle(const std::string& pull_file, int count, bool first_down) {
+  const int fd = ::open(pull_file.c_str(), O_WRONLY | O_CLOEXEC);
+  EXPECT_GE(fd, 0) << pull_file << ": " << std::strerror(errno);
+  if (fd < 0) return -1;
+  const std::int64_t t0 = hal::monotonic_now_us();
+  for (int i = 0; i < count; ++i) {
+    const bool down = (i % 2 == 0) == first_down;
+    const std::string level = down ? "pull-down" : "pull-up";
+    EXPECT_EQ(::pwrite(fd, level.data(), level.size(), 0), static_cast<ssize_t>(level.size())) << std::strerror(errno);
+  }
+  const std::int64_t took = hal::monotonic_now_us() - t0;
+  ::close(fd);
+  return took;
+}
+
+// Contact bounce: the press edge and ten bounces (eleven level changes,
+// ending pressed), later the release with ten bounces (ending released).
+// Real bounce lasts a few milliseconds; under software emulation one sysfs
+// write that moves a gpio-sim line costs from 0.2 ms to 2 ms (the simulated
+// interrupt runs through irq_work and the line-event thread; slower on a busy
+// host), so each burst is checked against the debounce window it must fit in
+// (half of 50 ms) and its measured length is printed.
+TEST_F(GpioSim, APressAndAReleaseBouncingTenTimesEachGiveOnePress) {
   hal::GpioButtonParams params = button_params();
   params.debounce.debounce_ms = 50;
   hal::GpioButton button(params);
@@ -128,22 +147,38 @@ TEST_F(GpioSim, ABurstOfTenTogglesWithinTheDebounceWindowGivesOnePress) {
   ASSERT_TRUE(button.start());
   EXPECT_EQ(presses_within(button, 100), 0);
 
-  // Contact bounce: ten level changes in a row, ending released.
-  const int fd = ::open(pull(0).c_str(), O_WRONLY | O_CLOEXEC);
-  ASSERT_GE(fd, 0) << pull(0) << ": " << std::strerror(errno);
-  const std::int64_t t0 = hal::monotonic_now_us();
-  for (int i = 0; i < 10; ++i) {
-    const std::string level = i % 2 == 0 ? "pull-down" : "pull-up";
-    ASSERT_EQ(::pwrite(fd, level.data(), level.size(), 0), static_cast<ssize_t>(level.size())) << std::strerror(errno);
-  }
-  const std::int64_t burst_us = hal::monotonic_now_us() - t0;
-  ::close(fd);
-  std::cout << "[   INFO   ] 10 toggles took " << burst_us << " us\n";
-  ASSERT_LT(burst_us, params.debounce.debounce_ms * 1000 / 2)
-      << "the burst must fit well inside the debounce window for this test to mean anything";
+  const std::int64_t press_us = toggle(pull(0), 11, true);
+  std::cout << "[   INFO   ] press with 10 bounces took " << press_us << " us\n";
+  ASSERT_LT(press_us, params.debounce.debounce_ms * 1000 / 2) << "the burst must fit well inside the debounce window";
+  EXPECT_EQ(presses_within(button, 300), 1) << "a press bouncing ten times must be one press";
+  EXPECT_EQ(read_text(value(0)), "0") << "the press burst ends pressed";
 
-  EXPECT_EQ(presses_within(button, 300), 1) << "ten toggles within the debounce window must be one press";
-  EXPECT_EQ(read_text(value(0)), "1") << "the burst ends released";
+  const std::int64_t release_us = toggle(pull(0), 11, false);
+  std::cout << "[   INFO   ] release with 10 bounces took " << release_us << " us\n";
+  ASSERT_LT(release_us, params.debounce.debounce_ms * 1000 / 2);
+  EXPECT_EQ(presses_within(button, 300), 0) << "a bouncing release must give no press";
+  EXPECT_EQ(read_text(value(0)), "1") << "the release burst ends released";
+  button.close();
+}
+
+// A glitch: ten level changes ending where they started (released). The
+// kernel's v1 line events carry the level sampled when its event thread
+// runs, not the edge's direction, so whether the glitch reads as a press at
+// all depends on that thread's timing; what hal must never do is count more
+// than one.
+TEST_F(GpioSim, AGlitchOfTenTogglesGivesAtMostOnePress) {
+  hal::GpioButtonParams params = button_params();
+  params.debounce.debounce_ms = 50;
+  hal::GpioButton button(params);
+  auto opened = button.open();
+  ASSERT_TRUE(opened) << opened.error().message;
+  ASSERT_TRUE(button.start());
+  const std::int64_t took = toggle(pull(0), 10, true);
+  ASSERT_LT(took, params.debounce.debounce_ms * 1000 / 2);
+  const int presses = presses_within(button, 300);
+  std::cout << "[   INFO   ] glitch of 10 toggles in " << took << " us gave " << presses << " press(es)\n";
+  EXPECT_LE(presses, 1) << "ten toggles within the debounce window must not be several presses";
+  EXPECT_EQ(read_text(value(0)), "1") << "the glitch ends released";
   button.close();
 }
 

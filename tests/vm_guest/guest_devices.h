@@ -1,4 +1,4 @@
-// tests/vm_guest/guest_devices.h — small helpers of the guest tests: sysfs
+// tests/vm_guest/guest_devices.h — what the guest tests share: sysfs
 // and configfs files, V4L2 node lookup and controls, a bounded poll loop.
 //
 // These tests run only inside the QEMU guest that tests/vm/run.sh boots

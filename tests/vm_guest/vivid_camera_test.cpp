@@ -277,7 +277,9 @@ TEST(VividDeviceLoss, UnbindReportsNoDeviceOnceWithoutSpinningAndRebindStreamsAg
   // While unbound the node is gone: open() fails and says where.
   auto gone = cam->open();
   EXPECT_FALSE(gone) << "open() succeeded on an unbound device";
-  if (!gone) EXPECT_NE(gone.error().message.find(node), std::string::npos) << gone.error().message;
+  if (!gone) {
+    EXPECT_NE(gone.error().message.find(node), std::string::npos) << gone.error().message;
+  }
 
   const std::string bound = vm_guest::write_text(std::string(kDriver) + "/bind", kPlatformDevice);
   ASSERT_EQ(bound, "") << bound;
