@@ -277,7 +277,17 @@ class Booth {
   pid_t pid_ = -1;
 };
 
-json capture_wait(Booth& b) { return b.request(R"({"cmd":"capture","wait":true})", kScanTimeout); }
+// A capture that waits for its scan. `not_ready` is a legitimate answer while
+// the ring has no frame pairs (just after start, or refilling after a freeze):
+// retry it until kScanTimeout, as an operator would.
+json capture_wait(Booth& b) {
+  const auto end = Clock::now() + kScanTimeout;
+  for (;;) {
+    json r = b.request(R"({"cmd":"capture","wait":true})", kScanTimeout);
+    if (r.value("error", "") != "not_ready" || Clock::now() > end) return r;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
 
 // ---------------------------------------------------------------- tests
 
@@ -329,6 +339,7 @@ TEST(Daemon, SecondTriggerDuringAScanIsBusyWithAReason) {
   EXPECT_NE(second.value("message", "").find(first.value("scan", "?")), std::string::npos)
       << "the busy message should name the scan in progress: " << second.dump();
   // The busy state covers reconstructing/writing too: poll until it ends, seeing a worker state on the way or not.
+  std::string current = first.value("scan", "");
   std::set<std::string> seen;
   const auto end = Clock::now() + kScanTimeout;
   while (Clock::now() < end) {
@@ -337,7 +348,18 @@ TEST(Daemon, SecondTriggerDuringAScanIsBusyWithAReason) {
     if (s.value("state", "") == "ready") break;
     if (s.value("busy", false)) {
       const json again = b.request(R"({"cmd":"capture"})");
-      EXPECT_EQ(again.value("error", ""), "busy") << "trigger in state " << s.value("state", "") << ": " << again.dump();
+      if (again.value("ok", false)) {
+        // The scan can finish between the status answer and this trigger;
+        // then the trigger is rightly accepted — and the earlier scan must be
+        // complete by now.
+        const json done = b.request(R"({"cmd":"get","id":")" + current + R"("})");
+        EXPECT_TRUE(done.value("ok", false))
+            << "a trigger was accepted while scan " << current << " was not complete: " << done.dump();
+        current = again.value("scan", current);
+      } else {
+        EXPECT_EQ(again.value("error", ""), "busy") << "trigger in state " << s.value("state", "") << ": "
+                                                    << again.dump();
+      }
     }
   }
   EXPECT_TRUE(seen.count("ready")) << "the scan never finished; log:\n" << b.log();
