@@ -1,0 +1,751 @@
+#include "core/track.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+#include <string>
+
+#include "core/preview.h"
+
+namespace boothscan::core {
+
+const char* track_warning_text(TrackWarning bit) noexcept {
+  switch (bit) {
+    case kTrackSingleFrame: return "only the capture frame: hidden surface not recovered";
+    case kTrackMissingFrames: return "missing colour frames were skipped";
+    case kTrackFrameSize: return "colour frames of another size than the capture frame were skipped";
+    case kTrackNoFrameDepth: return "no depth for earlier frames: source frames chosen by displacement";
+    case kTrackFeaturesLost: return "tracking lost every feature of an occluding part";
+    case kTrackNoFeatures: return "no trackable feature on an occluding part";
+    case kTrackNoSource: return "no frame found that shows a hidden region";
+    case kTrackUnseenFaces: return "hidden faces seen by no frame: coloured from their surroundings";
+    case kTrackNoCaptureColor: return "the capture frame's colour is missing";
+    case kTrackFewerFrames: return "fewer colour frames than depth frames";
+  }
+  return "unknown warning";
+}
+
+CameraModel::CameraModel(const FrameSequence& frames)
+    : depth_(frames.depth_intrinsics),
+      color_(frames.registration.registered ? frames.depth_intrinsics : frames.color_intrinsics),
+      registered_(frames.registration.registered) {
+  std::copy(frames.registration.rotation.begin(), frames.registration.rotation.end(), r_);
+  std::copy(frames.registration.translation_m.begin(), frames.registration.translation_m.end(), t_);
+}
+
+bool CameraModel::to_depth(const OpenMesh::Vec3d& x, float& u, float& v) const noexcept {
+  if (!(x[2] > 1e-6)) return false;
+  u = static_cast<float>(depth_.fx * x[0] / x[2] + depth_.cx);
+  v = static_cast<float>(depth_.fy * x[1] / x[2] + depth_.cy);
+  return true;
+}
+
+bool CameraModel::to_color(const OpenMesh::Vec3d& x, float& u, float& v) const noexcept {
+  if (registered_) return to_depth(x, u, v);
+  const double xc = r_[0] * x[0] + r_[1] * x[1] + r_[2] * x[2] + t_[0];
+  const double yc = r_[3] * x[0] + r_[4] * x[1] + r_[5] * x[2] + t_[1];
+  const double zc = r_[6] * x[0] + r_[7] * x[1] + r_[8] * x[2] + t_[2];
+  if (!(zc > 1e-6)) return false;
+  u = static_cast<float>(color_.fx * xc / zc + color_.cx);
+  v = static_cast<float>(color_.fy * yc / zc + color_.cy);
+  return true;
+}
+
+void CameraModel::color_to_depth(float u, float v, double z_m, float& du, float& dv) const noexcept {
+  if (registered_) {
+    du = u;
+    dv = v;
+    return;
+  }
+  // Back-project at z_m in the colour camera, then X_depth = R^T (X_color - t).
+  const double xc = (u - color_.cx) * z_m / color_.fx - t_[0];
+  const double yc = (v - color_.cy) * z_m / color_.fy - t_[1];
+  const double zc = z_m - t_[2];
+  const OpenMesh::Vec3d x(r_[0] * xc + r_[3] * yc + r_[6] * zc, r_[1] * xc + r_[4] * yc + r_[7] * zc,
+                          r_[2] * xc + r_[5] * yc + r_[8] * zc);
+  if (!to_depth(x, du, dv)) du = dv = -1;
+}
+
+namespace {
+
+constexpr std::int16_t kVisible = -1, kUnseen = -2;
+
+cv::Mat header(const cv::Mat& buf, int w, int h) { return buf(cv::Rect(0, 0, w, h)); }
+
+cv::Mat color_mat(const ColorView& c) {
+  return cv::Mat(c.height, c.width, CV_8UC3, const_cast<Bgr8*>(c.data), static_cast<std::size_t>(c.stride_bytes));
+}
+
+bool usable(const ColorView& c, int w, int h) { return !c.empty() && c.width == w && c.height == h; }
+
+float median_of(std::vector<float>& v, std::size_t n) {
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(n / 2);
+  std::nth_element(v.begin(), mid, v.begin() + static_cast<std::ptrdiff_t>(n));
+  return *mid;
+}
+
+void ensure_kernel(cv::Mat& kernel, int& size_now, int radius) {
+  if (size_now == radius) return;
+  kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
+  size_now = radius;
+}
+
+// Least-squares similarity dst ~ [a -b; b a] src + t over the pairs with
+// keep[i] (closed form: centre both sets, then a and b are two ratios of sums).
+bool fit_similarity(const cv::Point2f* src, const cv::Point2f* dst, const std::uint8_t* keep, int n, Affine2& out) {
+  double sx = 0, sy = 0, dx = 0, dy = 0;
+  int m = 0;
+  for (int i = 0; i < n; ++i)
+    if (keep[i]) {
+      sx += src[i].x, sy += src[i].y, dx += dst[i].x, dy += dst[i].y;
+      ++m;
+    }
+  if (m < 3) return false;
+  sx /= m, sy /= m, dx /= m, dy /= m;
+  double num_a = 0, num_b = 0, den = 0;
+  for (int i = 0; i < n; ++i)
+    if (keep[i]) {
+      const double x = src[i].x - sx, y = src[i].y - sy, u = dst[i].x - dx, v = dst[i].y - dy;
+      num_a += x * u + y * v;
+      num_b += x * v - y * u;
+      den += x * x + y * y;
+    }
+  if (!(den > 1e-6)) return false;
+  const double a = num_a / den, b = num_b / den;
+  out.m[0] = static_cast<float>(a);
+  out.m[1] = static_cast<float>(-b);
+  out.m[3] = static_cast<float>(b);
+  out.m[4] = static_cast<float>(a);
+  out.m[2] = static_cast<float>(dx - (a * sx - b * sy));
+  out.m[5] = static_cast<float>(dy - (b * sx + a * sy));
+  return true;
+}
+
+}  // namespace
+
+Tracker::Tracker(const Limits& limits) : limits_(limits) {
+  const MeshCapacity cap = mesh_capacity(limits);
+  max_faces_ = cap.faces;
+  max_vertices_ = cap.vertices;
+  max_holes_ = static_cast<std::size_t>(std::max(1, limits.max_holes));
+  max_frames_ = static_cast<std::size_t>(std::max(1, limits.max_frames));
+  const int w = std::max(1, limits.max_width), h = std::max(1, limits.max_height);
+  for (cv::Mat& g : grey_buf_) g.create(h, w, CV_8U);
+  hole_map_buf_.create(h, w, CV_8U);
+  mask_buf_.create(h, w, CV_8U);
+  ring_buf_.create(h, w, CV_8U);
+  tmp_buf_.create(h, w, CV_8U);
+  inner_buf_.create(h, w, CV_8U);
+  zvis_buf_.create(h, w, CV_32F);
+  for (auto& p : pyramid_) p.reserve(16);
+  face_frame_.assign(max_faces_, kVisible);
+  vpx_.assign(max_vertices_, OpenMesh::Vec2f(0, 0));
+  vok_.assign(max_vertices_, 0);
+  vhole_.assign(max_vertices_, 0);
+  hole_vertex_start_.assign(max_holes_ + 2, 0);
+  hole_vertices_.assign(max_vertices_, 0);
+  holes_.assign(max_holes_, HoleTrack{});
+  hole_roi_.assign(max_holes_, cv::Rect());
+  hole_zmin_.assign(max_holes_, 0);
+  hole_zmax_.assign(max_holes_, 0);
+  hole_zmed_.assign(max_holes_, 0);
+  feat_start_.assign(max_holes_ + 1, 0);
+  border_start_.assign(max_holes_ + 1, 0);
+  hole_done_.assign(max_holes_, 0);
+  hole_f_.assign(max_holes_ * max_frames_, cv::Point2f());
+  votes_.assign(max_holes_ * 256, 0);
+  processed_.assign(max_frames_, 0);
+  motion_.assign(max_holes_ * max_frames_, Affine2{});
+  motion_valid_.assign(max_holes_ * max_frames_, 0);
+  const std::size_t nf = max_holes_ * kMaxHoleFeatures, nb = max_holes_ * kMaxBorderFeatures;
+  feat_capture_.assign(nf, {});
+  feat_prev_.assign(nf, {});
+  feat_next_.assign(nf, {});
+  feat_alive_.assign(nf, 0);
+  lk_status_.assign(std::max(nf, nb), 0);
+  lk_err_.assign(std::max(nf, nb), 0);
+  feat_at_.assign(nf * max_frames_, {});
+  border_capture_.assign(nb, {});
+  border_frame_.assign(nb, {});
+  fit_src_.assign(nb, {});
+  fit_dst_.assign(nb, {});
+  corners_.reserve(static_cast<std::size_t>(std::max(kMaxHoleFeatures, kMaxBorderFeatures)) + 8);
+  scratch_x_.assign(std::max({max_vertices_, nf, nb}), 0);
+  scratch_y_.assign(std::max({max_vertices_, nf, nb}), 0);
+}
+
+const Affine2& Tracker::motion(int hole, int frame) const noexcept {
+  static const Affine2 identity{};
+  if (hole < 1 || static_cast<std::size_t>(hole) > n_holes_ || frame < 0 ||
+      static_cast<std::size_t>(frame) >= max_frames_)
+    return identity;
+  const std::size_t i = static_cast<std::size_t>(hole - 1) * max_frames_ + static_cast<std::size_t>(frame);
+  return motion_valid_[i] ? motion_[i] : identity;
+}
+
+Result<TrackStats> Tracker::run(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params) {
+  try {
+    return run_impl(mesh, frames, params);
+  } catch (const cv::Exception& e) {
+    return fail(Errc::Internal, std::string("track: OpenCV: ") + e.what());
+  } catch (const std::exception& e) {
+    return fail(Errc::Internal, std::string("track: ") + e.what());
+  }
+}
+
+bool Tracker::build_footprints(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params,
+                               TrackStats& stats) {
+  cv::Mat hole_map = header(hole_map_buf_, width_, height_);
+  cv::Mat zvis = header(zvis_buf_, width_, height_);
+  hole_map.setTo(0);
+  zvis.setTo(std::numeric_limits<float>::max());
+  for (std::size_t k = 0; k < n_holes_; ++k) {
+    holes_[k] = HoleTrack{};
+    holes_[k].hole = static_cast<int>(k + 1);
+    hole_roi_[k] = cv::Rect();
+  }
+  std::fill_n(vhole_.begin(), n_vertices_, 0);
+  for (auto fh : mesh.faces()) {
+    const int hole = mesh.data(fh).hole;
+    float xs[3], ys[3], zs[3];
+    int i = 0;
+    bool ok = true;
+    for (auto vh : mesh.fv_range(fh)) {
+      const auto vi = static_cast<std::size_t>(vh.idx());
+      ok = ok && vok_[vi];
+      xs[i] = vpx_[vi][0];
+      ys[i] = vpx_[vi][1];
+      zs[i] = static_cast<float>(mesh.point(vh)[2]);
+      if (hole > 0 && vhole_[vi] == 0) vhole_[vi] = static_cast<std::uint16_t>(hole);
+      ++i;
+    }
+    if (!ok || i != 3) continue;
+    if (hole > 0) {
+      HoleTrack& h = holes_[static_cast<std::size_t>(hole - 1)];
+      ++h.faces;
+      const auto value = static_cast<std::uint8_t>(std::min(hole, 255));
+      raster_triangle(xs[0], ys[0], xs[1], ys[1], xs[2], ys[2], width_, height_,
+                      [&](int x, int y, float, float, float) {
+                        std::uint8_t& m = hole_map.at<std::uint8_t>(y, x);
+                        if (m == 0) {
+                          m = value;
+                          ++h.footprint_px;
+                        }
+                      });
+      const int x0 = std::max(0, static_cast<int>(std::floor(std::min({xs[0], xs[1], xs[2]}))));
+      const int y0 = std::max(0, static_cast<int>(std::floor(std::min({ys[0], ys[1], ys[2]}))));
+      const int x1 = std::min(width_, static_cast<int>(std::ceil(std::max({xs[0], xs[1], xs[2]}))) + 1);
+      const int y1 = std::min(height_, static_cast<int>(std::ceil(std::max({ys[0], ys[1], ys[2]}))) + 1);
+      if (x1 > x0 && y1 > y0) hole_roi_[static_cast<std::size_t>(hole - 1)] |= cv::Rect(x0, y0, x1 - x0, y1 - y0);
+    } else {
+      raster_triangle(xs[0], ys[0], xs[1], ys[1], xs[2], ys[2], width_, height_,
+                      [&](int x, int y, float b0, float b1, float b2) {
+                        const float z = b0 * zs[0] + b1 * zs[1] + b2 * zs[2];
+                        float& d = zvis.at<float>(y, x);
+                        if (z < d) d = z;
+                      });
+    }
+  }
+
+  // Vertices grouped by hole (counting sort), then depth statistics per hole.
+  std::fill(hole_vertex_start_.begin(), hole_vertex_start_.end(), 0);
+  for (std::size_t v = 0; v < n_vertices_; ++v)
+    if (vhole_[v] > 0 && vok_[v]) ++hole_vertex_start_[vhole_[v] + 1];
+  for (std::size_t k = 1; k < hole_vertex_start_.size(); ++k) hole_vertex_start_[k] += hole_vertex_start_[k - 1];
+  // Cursors (border_start_ is free until pick_features()).
+  for (std::size_t k = 0; k < n_holes_; ++k) border_start_[k] = hole_vertex_start_[k + 1];
+  for (std::size_t v = 0; v < n_vertices_; ++v)
+    if (vhole_[v] > 0 && vok_[v])
+      hole_vertices_[static_cast<std::size_t>(border_start_[vhole_[v] - 1]++)] = static_cast<int>(v);
+  for (std::size_t k = 0; k < n_holes_; ++k) {
+    const int b = hole_vertex_start_[k + 1], e = hole_vertex_start_[k + 2];
+    std::size_t n = 0;
+    float zmin = std::numeric_limits<float>::max(), zmax = 0;
+    for (int i = b; i < e; ++i) {
+      const auto vh = Mesh::VertexHandle(hole_vertices_[static_cast<std::size_t>(i)]);
+      const float z = static_cast<float>(mesh.point(vh)[2]);
+      scratch_x_[n++] = z;
+      zmin = std::min(zmin, z);
+      zmax = std::max(zmax, z);
+    }
+    hole_zmin_[k] = n ? zmin : 0;
+    hole_zmax_[k] = n ? zmax : 0;
+    hole_zmed_[k] = n ? median_of(scratch_x_, n) : 0;
+  }
+
+  // Occluder in front of each hole: given, or the occluder id most common
+  // among occluder vertices on (or next to) the hole's footprint.
+  std::fill_n(votes_.begin(), n_holes_ * 256, 0);
+  for (auto vh : mesh.vertices()) {
+    const int occ = mesh.data(vh).occluder;
+    const auto vi = static_cast<std::size_t>(vh.idx());
+    if (occ == 0 || !vok_[vi]) continue;
+    const int x = static_cast<int>(std::lround(vpx_[vi][0])), y = static_cast<int>(std::lround(vpx_[vi][1]));
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx) {
+        const int xx = x + dx, yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= width_ || yy >= height_) continue;
+        const int h = hole_map.at<std::uint8_t>(yy, xx);
+        if (h > 0 && static_cast<std::size_t>(h) <= n_holes_) ++votes_[static_cast<std::size_t>(h - 1) * 256 + occ];
+      }
+  }
+  for (std::size_t k = 0; k < n_holes_; ++k) {
+    if (k < frames.hole_occluder.size() && frames.hole_occluder[k] != 0) {
+      holes_[k].occluder = frames.hole_occluder[k];
+      continue;
+    }
+    int best = 0;
+    for (int o = 1; o < 256; ++o)
+      if (votes_[k * 256 + static_cast<std::size_t>(o)] > votes_[k * 256 + static_cast<std::size_t>(best)]) best = o;
+    holes_[k].occluder = best;
+  }
+  // Every footprint, grown by the inner ring radius: no border feature (and
+  // no texel for an unseen face) on or next to any occluding part.
+  ensure_kernel(ring_inner_kernel_, kernel_sizes_[1], std::max(0, params.ring_inner_px));
+  cv::threshold(hole_map, header(tmp_buf_, width_, height_), 0, 255, cv::THRESH_BINARY);
+  cv::dilate(header(tmp_buf_, width_, height_), header(inner_buf_, width_, height_), ring_inner_kernel_);
+  stats.holes = static_cast<int>(n_holes_);
+  return true;
+}
+
+bool Tracker::body_texel(int hole, int x, int y) const noexcept {
+  if (hole < 1 || static_cast<std::size_t>(hole) > n_holes_ || x < 0 || y < 0 || x >= width_ || y >= height_)
+    return false;
+  if (inner_buf_.at<std::uint8_t>(y, x)) return false;
+  const float z = zvis_buf_.at<float>(y, x);
+  const std::size_t k = static_cast<std::size_t>(hole - 1);
+  return z >= hole_zmin_[k] - 0.05f && z <= hole_zmax_[k] + 0.10f;
+}
+
+bool Tracker::build_pyramid(const ColorView& color, int slot, const TrackParams& params) {
+  cv::Mat grey = header(grey_buf_[slot], width_, height_);
+  cv::cvtColor(color_mat(color), grey, cv::COLOR_BGR2GRAY);
+  cv::buildOpticalFlowPyramid(grey, pyramid_[slot], cv::Size(params.window_px, params.window_px),
+                              params.pyramid_levels, true);
+  return true;
+}
+
+void Tracker::pick_features(const TrackParams& params) {
+  cv::Mat hole_map = header(hole_map_buf_, width_, height_);
+  cv::Mat grey = header(grey_buf_[0], width_, height_);
+  cv::Mat zvis = header(zvis_buf_, width_, height_);
+  cv::Mat inner = header(inner_buf_, width_, height_);
+  ensure_kernel(erode_kernel_, kernel_sizes_[0], std::max(0, params.footprint_erode_px));
+  ensure_kernel(ring_outer_kernel_, kernel_sizes_[2], std::max(1, params.ring_outer_px));
+  const int max_feat = std::clamp(params.max_features, 1, kMaxHoleFeatures);
+  const int max_border = std::clamp(params.max_border_features, 0, kMaxBorderFeatures);
+  const cv::Rect image(0, 0, width_, height_);
+  int nf = 0, nb = 0;
+  for (std::size_t k = 0; k < n_holes_; ++k) {
+    feat_start_[k] = nf;
+    border_start_[k] = nb;
+    const cv::Rect fp = hole_roi_[k];
+    if (fp.area() == 0) continue;
+    const int pad = params.ring_outer_px + 2;
+    const cv::Rect roi = cv::Rect(fp.x - pad, fp.y - pad, fp.width + 2 * pad, fp.height + 2 * pad) & image;
+    cv::Mat mask = mask_buf_(roi), eroded = tmp_buf_(roi), ring = ring_buf_(roi);
+    cv::compare(hole_map(roi), cv::Scalar(static_cast<double>(k + 1)), mask, cv::CMP_EQ);
+    cv::erode(mask, eroded, erode_kernel_);
+    cv::goodFeaturesToTrack(grey(roi), corners_, max_feat, params.feature_quality, params.feature_min_distance_px,
+                            eroded);
+    for (const cv::Point2f& p : corners_) {
+      const std::size_t i = static_cast<std::size_t>(nf++);
+      feat_capture_[i] = cv::Point2f(p.x + static_cast<float>(roi.x), p.y + static_cast<float>(roi.y));
+      feat_alive_[i] = 1;
+    }
+    holes_[k].features = nf - feat_start_[k];
+
+    // The body ring: near the footprint, off every occluding part, at the
+    // hidden surface's depth (not the arm in front, not the wall behind).
+    cv::dilate(mask, ring, ring_outer_kernel_);
+    const float znear = hole_zmin_[k] - 0.05f, zfar = hole_zmax_[k] + 0.10f;
+    for (int y = 0; y < roi.height; ++y) {
+      std::uint8_t* r = ring.ptr<std::uint8_t>(y);
+      const std::uint8_t* in = inner.ptr<std::uint8_t>(y + roi.y) + roi.x;
+      const float* z = zvis.ptr<float>(y + roi.y) + roi.x;
+      for (int x = 0; x < roi.width; ++x)
+        if (r[x] && (in[x] || z[x] < znear || z[x] > zfar)) r[x] = 0;
+    }
+    if (max_border > 0) {
+      cv::goodFeaturesToTrack(grey(roi), corners_, max_border, params.feature_quality,
+                              params.feature_min_distance_px, ring);
+      for (const cv::Point2f& p : corners_)
+        border_capture_[static_cast<std::size_t>(nb++)] =
+            cv::Point2f(p.x + static_cast<float>(roi.x), p.y + static_cast<float>(roi.y));
+    }
+    holes_[k].border_features = nb - border_start_[k];
+  }
+  feat_start_[n_holes_] = nf;
+  border_start_[n_holes_] = nb;
+}
+
+bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& params) {
+  const std::size_t k = static_cast<std::size_t>(hole - 1);
+  const std::size_t mi = k * max_frames_ + static_cast<std::size_t>(frame);
+  Affine2& a = motion_[mi];
+  a = Affine2{};
+  motion_valid_[mi] = 1;
+  if (!params.compensate_sway) return true;
+  const int b = border_start_[k], n = border_start_[k + 1] - b;
+  if (n <= 0) return false;
+  cv::Mat src(n, 1, CV_32FC2, &border_capture_[static_cast<std::size_t>(b)]);
+  cv::Mat dst(n, 1, CV_32FC2, &border_frame_[static_cast<std::size_t>(b)]);
+  cv::Mat status(n, 1, CV_8U, lk_status_.data()), err(n, 1, CV_32F, lk_err_.data());
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.03);
+  cv::calcOpticalFlowPyrLK(pyramid_[0], pyramid_[slot], src, dst, status, err,
+                           cv::Size(params.window_px, params.window_px), params.pyramid_levels, crit);
+  int m = 0;
+  for (int i = 0; i < n; ++i) {
+    const cv::Point2f q = border_frame_[static_cast<std::size_t>(b + i)];
+    if (!lk_status_[static_cast<std::size_t>(i)] || lk_err_[static_cast<std::size_t>(i)] > params.max_track_error ||
+        q.x < 0 || q.y < 0 || q.x >= static_cast<float>(width_) || q.y >= static_cast<float>(height_))
+      continue;
+    fit_src_[static_cast<std::size_t>(m)] = border_capture_[static_cast<std::size_t>(b + i)];
+    fit_dst_[static_cast<std::size_t>(m)] = q;
+    ++m;
+  }
+  if (m < 3) return false;
+  // Few features: the median displacement.
+  for (int i = 0; i < m; ++i) {
+    scratch_x_[static_cast<std::size_t>(i)] = fit_dst_[static_cast<std::size_t>(i)].x - fit_src_[static_cast<std::size_t>(i)].x;
+    scratch_y_[static_cast<std::size_t>(i)] = fit_dst_[static_cast<std::size_t>(i)].y - fit_src_[static_cast<std::size_t>(i)].y;
+  }
+  a.m[2] = median_of(scratch_x_, static_cast<std::size_t>(m));
+  a.m[5] = median_of(scratch_y_, static_cast<std::size_t>(m));
+  if (m < params.min_sway_features) return true;
+  // A robust similarity (calib3d's RANSAC fit is not among our OpenCV
+  // modules): pairs far from the median translation are dropped, the fit is
+  // made, pairs far from the fit are dropped, the fit is made again. Features
+  // dragged by the arm or on a fold of cloth are the outliers here.
+  std::uint8_t* keep = lk_status_.data();
+  Affine2 fit = a;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int i = 0; i < m; ++i) {
+      float px, py;
+      fit.apply(fit_src_[static_cast<std::size_t>(i)].x, fit_src_[static_cast<std::size_t>(i)].y, px, py);
+      scratch_x_[static_cast<std::size_t>(i)] = std::hypot(px - fit_dst_[static_cast<std::size_t>(i)].x,
+                                                           py - fit_dst_[static_cast<std::size_t>(i)].y);
+      scratch_y_[static_cast<std::size_t>(i)] = scratch_x_[static_cast<std::size_t>(i)];
+    }
+    const float cut = std::max(1.0f, 2.5f * median_of(scratch_y_, static_cast<std::size_t>(m)));
+    for (int i = 0; i < m; ++i) keep[i] = scratch_x_[static_cast<std::size_t>(i)] <= cut ? 1 : 0;
+    Affine2 next;
+    if (!fit_similarity(fit_src_.data(), fit_dst_.data(), keep, m, next)) return true;
+    fit = next;
+  }
+  // A body sways and turns a little; a fit that scales or rotates a lot is a
+  // bad fit on a thin ring: keep the translation then.
+  const float scale = std::hypot(fit.m[0], fit.m[3]);
+  if (std::fabs(scale - 1.f) < 0.08f && std::fabs(std::atan2(fit.m[3], fit.m[0])) < 0.15f) a = fit;
+  return true;
+}
+
+bool Tracker::on_body(DepthView depth, float u, float v, int hole) const noexcept {
+  const std::size_t k = static_cast<std::size_t>(hole - 1);
+  float du = 0, dv = 0;
+  camera_.color_to_depth(u, v, hole_zmed_[k], du, dv);
+  const int x = static_cast<int>(std::lround(du)), y = static_cast<int>(std::lround(dv));
+  const double lo = (hole_zmin_[k] - band_near_) * 1000.0, hi = (hole_zmax_[k] + band_far_) * 1000.0;
+  int n = 0;
+  for (int yy = y - 1; yy <= y + 1; ++yy)
+    for (int xx = x - 1; xx <= x + 1; ++xx) {
+      if (xx < 0 || yy < 0 || xx >= depth.width || yy >= depth.height) continue;
+      const double d = depth.at(xx, yy);
+      if (d > 0 && d >= lo && d <= hi) ++n;
+    }
+  return n >= 5;
+}
+
+bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
+                        const TrackParams& params) const noexcept {
+  const Affine2& a = motion(hole, frame);
+  OpenMesh::Vec3d pts[4];
+  int n = 0;
+  OpenMesh::Vec3d c(0, 0, 0);
+  for (auto vh : mesh.fv_range(fh)) {
+    if (n >= 3) break;
+    pts[n++] = mesh.point(vh);
+    c += mesh.point(vh);
+  }
+  if (n != 3) return false;
+  pts[3] = c / 3.0;
+  const double tol_mm = params.visible_tolerance_m * 1000.0;
+  for (const auto& x : pts) {
+    float du, dv, cu, cv_;
+    if (!camera_.to_depth(x, du, dv) || !camera_.to_color(x, cu, cv_)) return false;
+    float mu, mv;
+    a.apply(cu, cv_, mu, mv);
+    const int px = static_cast<int>(std::lround(du + (mu - cu))), py = static_cast<int>(std::lround(dv + (mv - cv_)));
+    const double z_mm = x[2] * 1000.0;
+    bool ok = false;
+    static constexpr int kOff[5][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+    for (const auto& o : kOff) {
+      const int xx = px + o[0], yy = py + o[1];
+      if (xx < 0 || yy < 0 || xx >= depth.width || yy >= depth.height) continue;
+      const std::uint16_t d = depth.at(xx, yy);
+      if (d == 0) continue;
+      ok = std::fabs(d - z_mm) <= tol_mm;
+      break;
+    }
+    if (!ok) return false;
+  }
+  return true;
+}
+
+float Tracker::footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept {
+  const std::size_t k = static_cast<std::size_t>(hole - 1);
+  float best = 0;
+  for (int i = hole_vertex_start_[k + 1]; i < hole_vertex_start_[k + 2]; ++i) {
+    const auto& p = vpx_[static_cast<std::size_t>(hole_vertices_[static_cast<std::size_t>(i)])];
+    best = std::max(best, (p[0] - fx) * dx + (p[1] - fy) * dy);
+  }
+  return best;
+}
+
+Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params) {
+  TrackStats stats;
+  stats.rule_used = params.rule;
+  n_faces_ = n_vertices_ = n_holes_ = 0;
+  if (mesh.n_faces() > max_faces_)
+    return fail(Errc::LimitExceeded, "track: mesh of " + std::to_string(mesh.n_faces()) +
+                                         " faces exceeds core.limits.max_triangles");
+  if (mesh.n_vertices() > max_vertices_)
+    return fail(Errc::LimitExceeded, "track: mesh of " + std::to_string(mesh.n_vertices()) +
+                                         " vertices exceeds the mesh capacity (core.limits.max_samples)");
+  if (!frames.depth_intrinsics.valid()) return fail(Errc::InvalidInput, "track: invalid depth intrinsics");
+  if (!frames.registration.registered && !frames.color_intrinsics.valid())
+    return fail(Errc::InvalidInput, "track: invalid colour intrinsics (colour not registered to depth)");
+  if (frames.colors.size() > max_frames_)
+    return fail(Errc::LimitExceeded, "track: " + std::to_string(frames.colors.size()) +
+                                         " colour frames exceed core.limits.max_frames");
+  n_faces_ = mesh.n_faces();
+  n_vertices_ = mesh.n_vertices();
+  camera_ = CameraModel(frames);
+  band_near_ = static_cast<float>(params.body_band_near_m);
+  band_far_ = static_cast<float>(params.body_band_far_m);
+
+  int max_hole = 0;
+  for (auto fh : mesh.faces()) max_hole = std::max(max_hole, static_cast<int>(mesh.data(fh).hole));
+  if (static_cast<std::size_t>(max_hole) > max_holes_)
+    return fail(Errc::LimitExceeded, "track: hole id " + std::to_string(max_hole) + " exceeds core.limits.max_holes");
+  n_holes_ = static_cast<std::size_t>(max_hole);
+  std::fill_n(face_frame_.begin(), n_faces_, kVisible);
+  for (auto fh : mesh.faces())
+    if (mesh.data(fh).hole > 0) {
+      face_frame_[static_cast<std::size_t>(fh.idx())] = kUnseen;
+      ++stats.unseen_faces;
+    }
+  std::fill_n(motion_valid_.begin(), max_holes_ * max_frames_, 0);
+  for (std::size_t k = 0; k < n_holes_; ++k) holes_[k] = HoleTrack{static_cast<int>(k + 1)};
+  stats.holes = static_cast<int>(n_holes_);
+
+  const int c = frames.capture_index;
+  const int n_colors = static_cast<int>(frames.colors.size());
+  if (frames.colors.size() < frames.depths.size()) stats.warnings |= kTrackFewerFrames;
+  if (c < 0 || c >= n_colors || frames.colors[static_cast<std::size_t>(c)].empty()) {
+    stats.warnings |= kTrackNoCaptureColor;
+    if (stats.unseen_faces) stats.warnings |= kTrackUnseenFaces;
+    return stats;
+  }
+  const ColorView& capture = frames.colors[static_cast<std::size_t>(c)];
+  if (capture.width > limits_.max_width || capture.height > limits_.max_height)
+    return fail(Errc::LimitExceeded, "track: colour frame " + std::to_string(capture.width) + "x" +
+                                         std::to_string(capture.height) +
+                                         " exceeds core.limits.max_width x core.limits.max_height");
+  width_ = capture.width;
+  height_ = capture.height;
+  for (int k = 0; k < n_colors; ++k) {
+    const ColorView& f = frames.colors[static_cast<std::size_t>(k)];
+    if (f.empty()) stats.warnings |= kTrackMissingFrames;
+    else if (!usable(f, width_, height_)) stats.warnings |= kTrackFrameSize;
+    else ++stats.frames;
+  }
+  if (n_holes_ == 0) return stats;
+
+  for (auto vh : mesh.vertices()) {
+    const auto vi = static_cast<std::size_t>(vh.idx());
+    float u = 0, v = 0;
+    vok_[vi] = camera_.to_color(mesh.point(vh), u, v) ? 1 : 0;
+    vpx_[vi] = OpenMesh::Vec2f(u, v);
+  }
+  build_footprints(mesh, frames, params, stats);
+
+  // Earlier usable frames, and whether any has depth.
+  int earlier = 0;
+  bool any_depth = false;
+  for (int k = 0; k < c; ++k) {
+    if (!usable(frames.colors[static_cast<std::size_t>(k)], width_, height_)) continue;
+    ++earlier;
+    if (static_cast<std::size_t>(k) < frames.depths.size() && !frames.depths[static_cast<std::size_t>(k)].empty())
+      any_depth = true;
+  }
+  if (earlier == 0) {
+    stats.warnings |= kTrackSingleFrame | kTrackNoSource;
+    if (stats.unseen_faces) stats.warnings |= kTrackUnseenFaces;
+    return stats;
+  }
+  SourceRule rule = params.rule;
+  if (rule != SourceRule::Displacement && !any_depth) {
+    rule = SourceRule::Displacement;
+    stats.warnings |= kTrackNoFrameDepth;
+  }
+  stats.rule_used = rule;
+
+  build_pyramid(capture, 0, params);
+  pick_features(params);
+  const int total_feat = feat_start_[n_holes_];
+  for (std::size_t k = 0; k < n_holes_; ++k) {
+    hole_done_[k] = 0;
+    if (holes_[k].features == 0) {
+      stats.warnings |= kTrackNoFeatures;
+      if (rule != SourceRule::Visibility) hole_done_[k] = 1;
+    }
+    // f in the capture frame.
+    const int b = feat_start_[k], n = feat_start_[k + 1] - b;
+    cv::Point2f f(0, 0);
+    if (n > 0) {
+      for (int i = 0; i < n; ++i) {
+        scratch_x_[static_cast<std::size_t>(i)] = feat_capture_[static_cast<std::size_t>(b + i)].x;
+        scratch_y_[static_cast<std::size_t>(i)] = feat_capture_[static_cast<std::size_t>(b + i)].y;
+      }
+      f = cv::Point2f(median_of(scratch_x_, static_cast<std::size_t>(n)), median_of(scratch_y_, static_cast<std::size_t>(n)));
+    }
+    hole_f_[k * max_frames_ + static_cast<std::size_t>(c)] = f;
+  }
+  std::copy_n(feat_capture_.begin(), total_feat, feat_prev_.begin());
+  std::copy_n(feat_capture_.begin(), total_feat, feat_at_.begin() + static_cast<std::ptrdiff_t>(c) * total_feat);
+
+  int n_processed = 0;
+  processed_[static_cast<std::size_t>(n_processed++)] = c;
+  int next_slot = 0;  // pyramid of the frame after k (initially the capture frame)
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.03);
+  for (int k = c - 1; k >= 0; --k) {
+    bool all_done = true;
+    for (std::size_t h = 0; h < n_holes_; ++h) all_done = all_done && hole_done_[h];
+    if (all_done) break;
+    const ColorView& color = frames.colors[static_cast<std::size_t>(k)];
+    if (!usable(color, width_, height_)) continue;
+    const int slot = next_slot == 1 ? 2 : 1;
+    build_pyramid(color, slot, params);
+    ++stats.frames_tracked;
+    if (total_feat > 0) {
+      cv::Mat src(total_feat, 1, CV_32FC2, feat_prev_.data()), dst(total_feat, 1, CV_32FC2, feat_next_.data());
+      cv::Mat status(total_feat, 1, CV_8U, lk_status_.data()), err(total_feat, 1, CV_32F, lk_err_.data());
+      cv::calcOpticalFlowPyrLK(pyramid_[next_slot], pyramid_[slot], src, dst, status, err,
+                               cv::Size(params.window_px, params.window_px), params.pyramid_levels, crit);
+      for (int i = 0; i < total_feat; ++i) {
+        const auto ui = static_cast<std::size_t>(i);
+        const cv::Point2f q = feat_next_[ui];
+        if (!lk_status_[ui] || lk_err_[ui] > params.max_track_error || q.x < 0 || q.y < 0 ||
+            q.x >= static_cast<float>(width_) || q.y >= static_cast<float>(height_))
+          feat_alive_[ui] = 0;
+      }
+      std::copy_n(feat_next_.begin(), total_feat, feat_prev_.begin());
+      std::copy_n(feat_next_.begin(), total_feat, feat_at_.begin() + static_cast<std::ptrdiff_t>(k) * total_feat);
+    }
+    processed_[static_cast<std::size_t>(n_processed++)] = k;
+    const DepthView depth = static_cast<std::size_t>(k) < frames.depths.size() ? frames.depths[static_cast<std::size_t>(k)]
+                                                                              : DepthView{};
+    // The frame two tracked frames later (nearer the capture) gives d.
+    const int later = processed_[static_cast<std::size_t>(std::max(0, n_processed - 3))];
+    for (std::size_t h = 0; h < n_holes_; ++h) {
+      if (hole_done_[h]) continue;
+      HoleTrack& ht = holes_[h];
+      const int hole = static_cast<int>(h + 1);
+      const int b = feat_start_[h], n = feat_start_[h + 1] - b;
+      int alive = 0;
+      for (int i = 0; i < n; ++i)
+        if (feat_alive_[static_cast<std::size_t>(b + i)]) {
+          scratch_x_[static_cast<std::size_t>(alive)] = feat_next_[static_cast<std::size_t>(b + i)].x;
+          scratch_y_[static_cast<std::size_t>(alive)] = feat_next_[static_cast<std::size_t>(b + i)].y;
+          ++alive;
+        }
+      ht.features_alive = alive;
+      const cv::Point2f fc = hole_f_[h * max_frames_ + static_cast<std::size_t>(c)];
+      bool source_here = false;
+      if (alive > 0) {
+        const cv::Point2f f(median_of(scratch_x_, static_cast<std::size_t>(alive)),
+                            median_of(scratch_y_, static_cast<std::size_t>(alive)));
+        hole_f_[h * max_frames_ + static_cast<std::size_t>(k)] = f;
+        cv::Point2f d = hole_f_[h * max_frames_ + static_cast<std::size_t>(later)] - f;
+        if (std::hypot(d.x, d.y) < 0.5f) d = fc - f;
+        const float len = std::hypot(d.x, d.y);
+        if (rule == SourceRule::Scout || (rule == SourceRule::Visibility && ht.onset_frame < 0)) {
+          if (len >= 0.5f && !depth.empty()) {
+            const float dx = d.x / len, dy = d.y / len;
+            const float t = footprint_extent(hole, fc.x, fc.y, dx, dy) + static_cast<float>(params.scout_margin_px);
+            if (!on_body(depth, f.x + t * dx, f.y + t * dy, hole)) {
+              ht.onset_frame = processed_[static_cast<std::size_t>(n_processed - 2)];
+              if (rule == SourceRule::Scout) source_here = true;
+            }
+          }
+        } else if (rule == SourceRule::Displacement) {
+          const cv::Point2f m = f - fc;
+          const float ml = std::hypot(m.x, m.y);
+          if (ml > 0.5f) {
+            const float ex = m.x / ml, ey = m.y / ml;
+            const float span = footprint_extent(hole, fc.x, fc.y, ex, ey) + footprint_extent(hole, fc.x, fc.y, -ex, -ey);
+            if (ml > span + static_cast<float>(params.scout_margin_px)) {
+              ht.onset_frame = processed_[static_cast<std::size_t>(n_processed - 2)];
+              source_here = true;
+            }
+          }
+        }
+      } else if (rule != SourceRule::Visibility) {
+        stats.warnings |= kTrackFeaturesLost;
+        hole_done_[h] = 1;
+        continue;
+      }
+      if (source_here) {
+        ht.source_frame = k;
+        hole_done_[h] = 1;
+        fit_motion(hole, k, slot, params);
+      }
+      if (rule == SourceRule::Visibility && !depth.empty() && depth.width > 0) {
+        fit_motion(hole, k, slot, params);
+        bool left = false;
+        for (auto fh : mesh.faces()) {
+          if (mesh.data(fh).hole != hole) continue;
+          std::int16_t& ff = face_frame_[static_cast<std::size_t>(fh.idx())];
+          if (ff != kUnseen) continue;
+          if (face_seen(mesh, fh, hole, k, depth, params)) ff = static_cast<std::int16_t>(k);
+          else left = true;
+        }
+        if (!left) hole_done_[h] = 1;
+      }
+    }
+    next_slot = slot;
+  }
+
+  for (auto fh : mesh.faces()) {
+    const int hole = mesh.data(fh).hole;
+    if (hole <= 0) continue;
+    std::int16_t& ff = face_frame_[static_cast<std::size_t>(fh.idx())];
+    if (rule != SourceRule::Visibility) {
+      const int src = holes_[static_cast<std::size_t>(hole - 1)].source_frame;
+      if (src >= 0) ff = static_cast<std::int16_t>(src);
+    }
+    if (ff == kUnseen) ++holes_[static_cast<std::size_t>(hole - 1)].faces_unseen;
+  }
+  stats.unseen_faces = stats.recovered_faces = 0;
+  for (std::size_t h = 0; h < n_holes_; ++h) {
+    HoleTrack& ht = holes_[h];
+    stats.unseen_faces += ht.faces_unseen;
+    stats.recovered_faces += ht.faces - ht.faces_unseen;
+    if (rule != SourceRule::Visibility && ht.source_frame < 0 && ht.faces > 0) stats.warnings |= kTrackNoSource;
+    if (ht.source_frame >= 0) {
+      const cv::Rect r = hole_roi_[h];
+      const float cx = static_cast<float>(r.x) + 0.5f * static_cast<float>(r.width);
+      const float cy = static_cast<float>(r.y) + 0.5f * static_cast<float>(r.height);
+      float mx, my;
+      motion(ht.hole, ht.source_frame).apply(cx, cy, mx, my);
+      ht.sway_px = std::hypot(mx - cx, my - cy);
+    }
+  }
+  if (stats.unseen_faces > 0) stats.warnings |= kTrackUnseenFaces;
+  return stats;
+}
+
+}  // namespace boothscan::core

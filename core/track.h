@@ -1,0 +1,253 @@
+// core/track.h — stage 11 "track": which earlier colour frame shows the
+// surface each occluder hides in the capture frame (paper §6.1), and how the
+// body moved between that frame and the capture frame.
+//
+// Reading of the paper. §6.1 tracks one hand-picked feature on the moving
+// part with pyramidal Lucas-Kanade and follows a scouting point
+// s = f + t·d (eq. 4: f the feature, d its image velocity, t larger than the
+// part's width) through the frames; the occlusion frame is the first whose
+// depth at s (or next to it) is non-zero, i.e. the part reaches the body, and
+// the frame before it textures the hidden region. Here:
+//  - the part is the one in front of hole k: its footprint in the capture
+//    frame is the projection of hole k's faces (the hidden surface lies
+//    exactly behind the occluding pixels). Features are picked automatically
+//    (goodFeaturesToTrack inside that footprint, eroded) and tracked
+//    BACKWARDS from the capture frame, frame by frame (the features are known
+//    in the capture frame only);
+//  - f = median of the tracked features, d = their motion toward the capture
+//    frame over the next two frames (one frame's velocity is noise when the
+//    arm eases in), t = the footprint's extent ahead of f along d + a margin;
+//  - our depth has a booth behind the person, not zeros: "non-zero" reads as
+//    "on the person": depth within a band around the hidden surface's depth
+//    (the wall 1 m behind the body and "no data" are outside), judged on the
+//    3x3 pixels around s;
+//  - scanning backwards, the onset is the frame after the latest frame whose
+//    scouting point is off the person; that latest off-person frame is the
+//    source frame (the paper's "frame previous to the occlusion frame").
+//    Scanning forward from frame 0 would stop at once when the resting hand
+//    is already next to the hip.
+// SourceRule::Visibility is the alternative where every frame has depth: a
+// hidden face is seen in frame k when frame k's depth at the projection of
+// its corners and centroid (moved by the body's motion, below) agrees with the
+// face's depth within visible_tolerance_m; each face takes the latest frame
+// that saw it. SourceRule::Displacement needs no depth: the latest frame in
+// which the tracked part has moved off its own capture footprint.
+//
+// Sway: between a source frame and the capture frame the body drifts. For each
+// (hole, source frame) features on the visible body around the hole (a ring
+// outside the footprint, at the hidden surface's depth) are tracked directly
+// capture -> source and a similarity is fitted (estimateAffinePartial2D,
+// RANSAC; median translation when few features survive). Texture maps
+// capture-frame projections of recovered vertices through it.
+//
+// Fixed memory: built once from Limits (max_frames, max_width/height,
+// max_triangles, max_holes); run() allocates nothing in this code. OpenCV
+// allocates inside goodFeaturesToTrack, its LK pyramids and the RANSAC fit;
+// the amount is constant per capture.
+#pragma once
+
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <span>
+#include <vector>
+
+#include "core/error.h"
+#include "core/frame.h"
+#include "core/limits.h"
+#include "core/mesh.h"
+
+namespace boothscan::core {
+
+// The colour frames of one capture and how they relate to the mesh (a subset
+// of CaptureView). Views must stay valid during run().
+struct FrameSequence {
+  Intrinsics depth_intrinsics;
+  Intrinsics color_intrinsics;           // ignored when registration.registered
+  Registration registration;
+  std::span<const ColorView> colors;     // oldest first; empty views = missing frames
+  std::span<const DepthView> depths;     // per colour frame where known (may be shorter, empty views allowed)
+  int capture_index = 0;                 // the colour frame taken with the modelled depth
+  // Optional: occluder id per hole (index k-1 for hole k), e.g. from the
+  // bridge stage's loops. Empty: inferred from occluder vertices in front.
+  std::span<const std::uint8_t> hole_occluder;
+};
+
+// Projects depth-camera points (metres) into the colour image and back.
+// Registered: the depth intrinsics serve both images.
+class CameraModel {
+ public:
+  CameraModel() = default;
+  explicit CameraModel(const FrameSequence& frames);
+  bool to_color(const OpenMesh::Vec3d& x_m, float& u, float& v) const noexcept;
+  bool to_depth(const OpenMesh::Vec3d& x_m, float& u, float& v) const noexcept;
+  // The depth pixel of colour pixel (u, v) on a surface z_m away (metres).
+  void color_to_depth(float u, float v, double z_m, float& du, float& dv) const noexcept;
+  int color_width() const noexcept { return color_.width; }
+  int color_height() const noexcept { return color_.height; }
+
+ private:
+  Intrinsics depth_, color_;
+  bool registered_ = true;
+  double r_[9]{1, 0, 0, 0, 1, 0, 0, 0, 1}, t_[3]{};
+};
+
+// A 2-D affine map of colour pixels (capture frame -> another frame).
+struct Affine2 {
+  float m[6]{1, 0, 0, 0, 1, 0};
+  void apply(float x, float y, float& ox, float& oy) const noexcept {
+    ox = m[0] * x + m[1] * y + m[2];
+    oy = m[3] * x + m[4] * y + m[5];
+  }
+};
+
+inline constexpr int kMaxHoleFeatures = 64, kMaxBorderFeatures = 128;
+
+enum class SourceRule : std::uint8_t {
+  Scout,         // paper §6.1: one source frame per hole, from the scouting point
+  Visibility,    // per face: the latest frame whose depth sees it (needs per-frame depth)
+  Displacement,  // per hole: the latest frame where the part left its capture footprint (colour only)
+};
+
+struct TrackParams {
+  // Default measured on the synth scenarios (tests/integration/texture_test.cpp
+  // prints the comparison).
+  SourceRule rule = SourceRule::Scout;  // config: core.track.rule
+  int max_features = 40;                // per hole, on the occluding part (at most kMaxHoleFeatures)
+  int max_border_features = 80;         // per hole, on the body around it (at most kMaxBorderFeatures)
+  double feature_quality = 0.01;        // goodFeaturesToTrack qualityLevel
+  double feature_min_distance_px = 4;
+  int window_px = 21;                   // LK window
+  int pyramid_levels = 3;               // LK max level
+  float max_track_error = 30.f;         // LK error (mean abs difference) above this = lost
+  int footprint_erode_px = 3;           // features at least this far inside the footprint
+  int ring_inner_px = 6, ring_outer_px = 24;  // body ring around the footprint for sway
+  double scout_margin_px = 6;           // t = footprint extent ahead of f + this
+  double body_band_near_m = 0.5;        // "on the person": depth within [z_min - near, z_max + far]
+  double body_band_far_m = 0.3;         // of the hidden surface
+  double visible_tolerance_m = 0.025;   // Visibility: depth agreement
+  bool compensate_sway = true;          // map recovered UVs through the body's motion
+  int min_sway_features = 6;            // below: median translation; below 3: identity
+};
+
+// Warnings: the input was poor but a valid result was still produced.
+enum TrackWarning : std::uint32_t {
+  kTrackSingleFrame = 1u << 0,      // no colour frame but the capture frame: nothing recovered
+  kTrackMissingFrames = 1u << 1,    // empty colour views were skipped
+  kTrackFrameSize = 1u << 2,        // colour frames of another size were skipped
+  kTrackNoFrameDepth = 1u << 3,     // rule needs per-frame depth, none given: Displacement used
+  kTrackFeaturesLost = 1u << 4,     // a hole's features were all lost before a source frame was found
+  kTrackNoFeatures = 1u << 5,       // no trackable feature on a hole's occluding part
+  kTrackNoSource = 1u << 6,         // a hole has no source frame (its faces are unseen)
+  kTrackUnseenFaces = 1u << 7,      // some recovered faces were seen by no frame
+  kTrackNoCaptureColor = 1u << 8,   // the capture frame's colour is missing (or capture_index out of range)
+  kTrackFewerFrames = 1u << 9,      // fewer colour frames than depth frames
+};
+// One line per warning bit set, e.g. "only the capture frame: hidden surface not recovered".
+const char* track_warning_text(TrackWarning bit) noexcept;
+
+struct HoleTrack {
+  int hole = 0;               // 1..
+  int occluder = 0;           // occluder id in front of it (0 = unknown)
+  int faces = 0;              // faces of the hole
+  int footprint_px = 0;       // pixels of the footprint in the capture colour frame
+  int features = 0;           // picked on the occluding part
+  int features_alive = 0;     // still tracked at the last frame tracked
+  int border_features = 0;    // picked on the body around it
+  int onset_frame = -1;       // scouting point reaches the body (-1 = not found)
+  int source_frame = -1;      // Scout/Displacement: the frame used (-1 = none)
+  int faces_unseen = 0;       // faces no frame saw
+  float sway_px = 0;          // displacement the sway map gives at the footprint's centre (source frame)
+};
+
+struct TrackStats {
+  int frames = 0;             // usable colour frames
+  int frames_tracked = 0;     // frames the features were followed through
+  int holes = 0;
+  int recovered_faces = 0;    // hidden faces given a source frame
+  int unseen_faces = 0;
+  SourceRule rule_used = SourceRule::Scout;
+  std::uint32_t warnings = 0; // TrackWarning bits
+};
+
+class Tracker {
+ public:
+  explicit Tracker(const Limits& limits);
+
+  // Chooses the source frame of every hidden face (hole >= 1) of `mesh`.
+  // Poor input (one frame, missing or odd-sized frames, no per-frame depth,
+  // lost features) gives warnings and unseen faces, never an error.
+  // Errors: LimitExceeded (mesh or images beyond the Limits, naming the key),
+  // InvalidInput (invalid depth intrinsics), Internal (OpenCV threw).
+  Result<TrackStats> run(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params);
+
+  // Results of the last run(), valid until the next.
+  // Per face idx(): -1 = seen in the capture frame (hole 0), -2 = hidden and
+  // unseen, k >= 0 = the colour frame that shows it.
+  std::span<const std::int16_t> face_frame() const noexcept { return {face_frame_.data(), n_faces_}; }
+  std::span<const HoleTrack> holes() const noexcept { return {holes_.data(), n_holes_}; }
+  // Capture-frame colour pixels -> frame `frame` colour pixels around hole `hole`.
+  const Affine2& motion(int hole, int frame) const noexcept;
+  const CameraModel& camera() const noexcept { return camera_; }
+  // True when capture-frame colour pixel (x, y) shows visible body near hole
+  // `hole`'s depth, away from every occluding part (after a run() that found
+  // holes and had the capture colour).
+  bool body_texel(int hole, int x, int y) const noexcept;
+  // Colour-frame projection of every vertex (capture geometry), by idx().
+  std::span<const OpenMesh::Vec2f> vertex_color_px() const noexcept { return {vpx_.data(), n_vertices_}; }
+
+ private:
+  Result<TrackStats> run_impl(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params);
+  bool build_footprints(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params, TrackStats& stats);
+  void pick_features(const TrackParams& params);
+  bool build_pyramid(const ColorView& color, int slot, const TrackParams& params);
+  bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
+  bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
+  bool face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
+                 const TrackParams& params) const noexcept;
+  float footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept;
+
+  Limits limits_;
+  std::size_t max_faces_, max_vertices_, max_holes_, max_frames_;
+  CameraModel camera_;
+  int width_ = 0, height_ = 0;  // colour frame size of this run
+  float band_near_ = 0.5f, band_far_ = 0.3f;
+
+  // Images (full size at construction; headers of the run's size view them).
+  cv::Mat grey_buf_[3];
+  cv::Mat hole_map_buf_, mask_buf_, ring_buf_, tmp_buf_, inner_buf_, zvis_buf_;
+  std::vector<cv::Rect> hole_roi_;             // footprint bounding box per hole
+  std::vector<cv::Mat> pyramid_[3];  // 0 = capture, 1/2 ping-pong
+  cv::Mat erode_kernel_, ring_inner_kernel_, ring_outer_kernel_;
+  int kernel_sizes_[3]{-1, -1, -1};
+
+  // Mesh data.
+  std::size_t n_faces_ = 0, n_vertices_ = 0, n_holes_ = 0;
+  std::vector<std::int16_t> face_frame_;
+  std::vector<OpenMesh::Vec2f> vpx_;
+  std::vector<std::uint8_t> vok_;            // projection valid
+  std::vector<std::uint16_t> vhole_;         // hole of the first hidden face using the vertex
+  std::vector<int> hole_vertex_start_;       // counting sort of vertices by hole (size max_holes+2)
+  std::vector<int> hole_vertices_;
+
+  // Per hole.
+  std::vector<HoleTrack> holes_;
+  std::vector<float> hole_zmin_, hole_zmax_, hole_zmed_;
+  std::vector<int> feat_start_, border_start_;  // ranges into the point arrays (size max_holes+1)
+  std::vector<std::uint8_t> hole_done_;
+  std::vector<cv::Point2f> hole_f_;             // median feature per (hole, frame): max_holes x max_frames
+  std::vector<int> votes_;                      // occluder votes per hole: max_holes x 256
+  std::vector<int> processed_;                  // frames tracked, newest first
+  std::vector<Affine2> motion_;                 // max_holes x max_frames
+  std::vector<std::uint8_t> motion_valid_;
+
+  // Points.
+  std::vector<cv::Point2f> feat_capture_, feat_prev_, feat_next_;
+  std::vector<std::uint8_t> feat_alive_, lk_status_;
+  std::vector<float> lk_err_;
+  std::vector<cv::Point2f> feat_at_;            // positions per frame: max_frames x total features
+  std::vector<cv::Point2f> border_capture_, border_frame_, fit_src_, fit_dst_;
+  std::vector<cv::Point2f> corners_;
+  std::vector<float> scratch_x_, scratch_y_;
+};
+
+}  // namespace boothscan::core
