@@ -123,6 +123,37 @@ bool fit_similarity(const cv::Point2f* src, const cv::Point2f* dst, const std::u
   return true;
 }
 
+// Least-squares affine dst ~ M src + t over the pairs with keep[i] (normal
+// equations of the centred points, 2x2, solved in closed form).
+bool fit_affine(const cv::Point2f* src, const cv::Point2f* dst, const std::uint8_t* keep, int n, Affine2& out) {
+  double sx = 0, sy = 0, dx = 0, dy = 0;
+  int m = 0;
+  for (int i = 0; i < n; ++i)
+    if (keep[i]) {
+      sx += src[i].x, sy += src[i].y, dx += dst[i].x, dy += dst[i].y;
+      ++m;
+    }
+  if (m < 4) return false;
+  sx /= m, sy /= m, dx /= m, dy /= m;
+  double xx = 0, xy = 0, yy = 0, xu = 0, yu = 0, xv = 0, yv = 0;
+  for (int i = 0; i < n; ++i)
+    if (keep[i]) {
+      const double x = src[i].x - sx, y = src[i].y - sy, u = dst[i].x - dx, v = dst[i].y - dy;
+      xx += x * x, xy += x * y, yy += y * y, xu += x * u, yu += y * u, xv += x * v, yv += y * v;
+    }
+  const double det = xx * yy - xy * xy;
+  if (!(det > 1e-3 * (xx + yy) * (xx + yy) * 1e-3) || !(det > 1e-9)) return false;
+  const double a = (xu * yy - yu * xy) / det, b = (yu * xx - xu * xy) / det;
+  const double c = (xv * yy - yv * xy) / det, d = (yv * xx - xv * xy) / det;
+  out.m[0] = static_cast<float>(a);
+  out.m[1] = static_cast<float>(b);
+  out.m[3] = static_cast<float>(c);
+  out.m[4] = static_cast<float>(d);
+  out.m[2] = static_cast<float>(dx - (a * sx + b * sy));
+  out.m[5] = static_cast<float>(dy - (c * sx + d * sy));
+  return true;
+}
+
 }  // namespace
 
 Tracker::Tracker(const Limits& limits) : limits_(limits) {
@@ -432,13 +463,16 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
     const float cut = std::max(1.0f, 2.5f * median_of(scratch_y_, static_cast<std::size_t>(m)));
     for (int i = 0; i < m; ++i) keep[i] = scratch_x_[static_cast<std::size_t>(i)] <= cut ? 1 : 0;
     Affine2 next;
-    if (!fit_similarity(fit_src_.data(), fit_dst_.data(), keep, m, next)) return true;
+    const bool ok = params.sway_model == SwayModel::Affine ? fit_affine(fit_src_.data(), fit_dst_.data(), keep, m, next)
+                                                           : fit_similarity(fit_src_.data(), fit_dst_.data(), keep, m, next);
+    if (!ok) return true;
     fit = next;
   }
   // A body sways and turns a little; a fit that scales or rotates a lot is a
   // bad fit on a thin ring: keep the translation then.
-  const float scale = std::hypot(fit.m[0], fit.m[3]);
-  if (std::fabs(scale - 1.f) < 0.08f && std::fabs(std::atan2(fit.m[3], fit.m[0])) < 0.15f) a = fit;
+  const float sx = std::hypot(fit.m[0], fit.m[3]), sy = std::hypot(fit.m[1], fit.m[4]);
+  if (std::fabs(sx - 1.f) < 0.1f && std::fabs(sy - 1.f) < 0.1f && std::fabs(std::atan2(fit.m[3], fit.m[0])) < 0.15f)
+    a = fit;
   return true;
 }
 

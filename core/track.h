@@ -108,10 +108,12 @@ enum class SourceRule : std::uint8_t {
   Displacement,  // per hole: the latest frame where the part left its capture footprint (colour only)
 };
 
+enum class SwayModel : std::uint8_t { Similarity, Affine };
+
 struct TrackParams {
   // Default measured on the synth scenarios (tests/integration/texture_test.cpp
   // prints the comparison).
-  SourceRule rule = SourceRule::Scout;  // config: core.track.rule
+  SourceRule rule = SourceRule::Visibility;  // config: core.track.rule
   int max_features = 40;                // per hole, on the occluding part (at most kMaxHoleFeatures)
   int max_border_features = 80;         // per hole, on the body around it (at most kMaxBorderFeatures)
   double feature_quality = 0.01;        // goodFeaturesToTrack qualityLevel
@@ -126,6 +128,7 @@ struct TrackParams {
   double body_band_far_m = 0.3;         // of the hidden surface
   double visible_tolerance_m = 0.025;   // Visibility: depth agreement
   bool compensate_sway = true;          // map recovered UVs through the body's motion
+  SwayModel sway_model = SwayModel::Affine;  // a turning torso foreshortens: affine fits it better
   int min_sway_features = 6;            // below: median translation; below 3: identity
 };
 

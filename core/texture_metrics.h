@@ -1,0 +1,55 @@
+// core/texture_metrics.h — colour quality of a textured mesh against ground
+// truth (synth): the recovered region against the true hidden colour, the
+// visible region against the true visible colour. An evaluation tool, not part
+// of a capture: it allocates freely.
+#pragma once
+
+#include <cstdint>
+
+#include "core/error.h"
+#include "core/frame.h"
+#include "core/mesh.h"
+#include "core/obj_writer.h"
+
+namespace boothscan::core {
+
+// Ground truth of the capture frame on the depth camera's pixel grid
+// (colour registered to it, as synth renders).
+struct TextureTruth {
+  Intrinsics intrinsics;
+  ColorView visible_color;   // noise-free colour as captured (the occluder where it is in front)
+  ColorView hidden_color;    // colour with the occluding parts left out
+  GreyView labels;           // part per pixel, 0 = not the person
+  GreyView hidden_labels;    // labels of the render without the occluders
+  std::uint64_t occluder_labels = 0;  // bit i: label i is an occluding part
+};
+
+struct TextureQuality {
+  // Recovered region: pixels covered by a hole >= 1 face where the truth has
+  // an occluder in front of body. Mean absolute error per channel (B, G, R)
+  // and their mean, 8-bit levels.
+  double recovered_mae[3]{}, recovered_mae_mean = 0;
+  int recovered_px = 0;
+  // Share of recovered texels closer (L1) to the occluder's colour than to the
+  // true hidden colour, over pixels where those two differ by more than
+  // distinct_l1 (elsewhere "closer" means nothing).
+  double occluder_like_fraction = 0;
+  int distinct_px = 0;
+  // Visible region: pixels whose nearest face is hole 0 and the truth is the person.
+  double visible_mae[3]{}, visible_mae_mean = 0;
+  int visible_px = 0;
+};
+
+struct TextureMetricsParams {
+  int distinct_l1 = 45;
+  int edge_margin_px = 1;  // pixels this near a label change are skipped (antialiasing of the truth)
+};
+
+// Rasterises `mesh` (camera frame, metres) into the truth's grid and samples
+// every face's texture (bilinear) at its interpolated UV. Errors: InvalidInput
+// (missing truth images, sizes disagreeing with the intrinsics, texturing spans
+// shorter than the faces).
+Result<TextureQuality> evaluate_texture(const Mesh& mesh, const MeshTexturing& texturing, const TextureTruth& truth,
+                                        const TextureMetricsParams& params = {});
+
+}  // namespace boothscan::core
