@@ -123,7 +123,7 @@ struct TrackParams {
   float max_track_error = 30.f;         // LK error (mean abs difference) above this = lost
   int footprint_erode_px = 3;           // features at least this far inside the footprint
   int ring_inner_px = 6, ring_outer_px = 24;  // body ring around the footprint for sway
-  double scout_margin_px = 6;           // t = footprint extent ahead of f + this
+  double scout_margin_px = 2;           // t = footprint extent ahead of f + this
   double body_band_near_m = 0.5;        // "on the person": depth within [z_min - near, z_max + far]
   double body_band_far_m = 0.3;         // of the hidden surface
   double visible_tolerance_m = 0.025;   // Visibility: depth agreement

@@ -222,5 +222,31 @@ TEST(TextureQuality, ComparesSourceRulesOnSynthScenarios) {
     }
 }
 
+// Targets of the default rule (TrackParams{}), default noise, 30 frames.
+TEST(TextureQuality, DefaultRuleMeetsTheColourTargets) {
+  for (const Case& c : kCases) {
+    const Outcome o = run_case(c, TrackParams{}.rule);
+    print_row(c, TrackParams{}.rule, "default", o);
+    const char* name = synth::scenario_name(c.scenario).data();
+    EXPECT_LE(o.quality.recovered_mae_mean, 10.0) << name << " sway " << c.sway << ": recovered colour error";
+    EXPECT_LT(o.quality.occluder_like_fraction, 0.02) << name << " sway " << c.sway << ": texels like the occluder";
+    EXPECT_LE(o.quality.visible_mae_mean, 6.0) << name << " sway " << c.sway << ": visible colour error";
+    EXPECT_GT(o.quality.recovered_px, 0) << name << ": no recovered pixel measured";
+  }
+}
+
+// The paper's rule: the onset it finds against the synth truth.
+TEST(TextureQuality, ScoutOnsetIsWithinAFrameOfTheTruth) {
+  for (const Case& c : kCases) {
+    const Outcome o = run_case(c, SourceRule::Scout, true, 1);
+    const Sequence& s = sequence(c);
+    for (const HoleTrack& h : o.holes) {
+      const int truth = s.out.truth.occluders[static_cast<std::size_t>(h.hole - 1)].onset_frame;
+      EXPECT_NEAR(h.onset_frame, truth, 1) << synth::scenario_name(c.scenario) << " sway " << c.sway << " hole "
+                                           << h.hole << ": onset " << h.onset_frame << ", truth " << truth;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace boothscan::core

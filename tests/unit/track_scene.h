@@ -1,0 +1,29 @@
+// tests/unit/track_scene.h — a small moving-occluder sequence shared by the
+// track and texture unit tests (defined in track_test.cpp).
+#pragma once
+
+#include <vector>
+
+#include "core/frame.h"
+#include "core/mesh.h"
+#include "core/track.h"
+
+namespace boothscan::core::test_scene {
+
+inline constexpr int kW = 160, kH = 120, kBodyX0 = 40, kBarW = 16, kBarY0 = 45, kBarH = 30;
+
+struct MovingBar {
+  Intrinsics intrinsics;
+  std::vector<ColorImage> colors;
+  std::vector<DepthImage> depths;
+  std::vector<ColorView> color_views;
+  std::vector<DepthView> depth_views;
+  Mesh mesh;
+  int onset = -1;   // first frame where the bar overlaps the body
+  int bar_x0 = 0;   // bar's left column in the capture frame
+  FrameSequence frames() const;
+};
+
+MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px);
+
+}  // namespace boothscan::core::test_scene
