@@ -36,14 +36,17 @@
 // Sway: between a source frame and the capture frame the body drifts. For each
 // (hole, source frame) features on the visible body around the hole (a ring
 // outside the footprint, at the hidden surface's depth) are tracked directly
-// capture -> source and a similarity is fitted (estimateAffinePartial2D,
-// RANSAC; median translation when few features survive). Texture maps
+// capture -> source and an affine map (or a similarity, SwayModel) is fitted
+// by least squares with two rounds of outlier rejection around the median
+// translation (calib3d's RANSAC fits are not among our OpenCV modules); the
+// median translation alone when few features survive. Texture maps
 // capture-frame projections of recovered vertices through it.
 //
 // Fixed memory: built once from Limits (max_frames, max_width/height,
 // max_triangles, max_holes); run() allocates nothing in this code. OpenCV
-// allocates inside goodFeaturesToTrack, its LK pyramids and the RANSAC fit;
-// the amount is constant per capture.
+// allocates inside goodFeaturesToTrack, its morphology and LK; the amount is
+// constant per capture. (Measured: 48 allocations per run are still counted
+// as ours, constant; not traced yet.)
 #pragma once
 
 #include <cstdint>
