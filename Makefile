@@ -130,6 +130,7 @@ DAEMON_SRC := $(filter-out daemon/main.cpp,$(wildcard daemon/*.cpp))
 DAEMON_MAIN := $(wildcard daemon/main.cpp)
 UNIT_SRC := $(wildcard tests/unit/*_test.cpp)
 INTEG_SRC := $(wildcard tests/integration/*_test.cpp)
+QUALITY_SRC := $(wildcard tests/quality/*_test.cpp)
 SYSTEM_SRC := $(wildcard tests/system/*_test.cpp)
 TEST_SUPPORT_SRC := $(wildcard tests/support/*.cpp)
 ORACLE_SRC := $(wildcard tests/oracle/*_test.cpp)
@@ -147,6 +148,7 @@ BIN_CLI := $(BUILD)/bin/boothscan
 BIN_DAEMON := $(if $(DAEMON_MAIN),$(BUILD)/bin/boothscand)
 TEST_UNIT := $(if $(UNIT_SRC),$(BUILD)/tests/unit_tests)
 TEST_INTEG := $(if $(INTEG_SRC),$(BUILD)/tests/integration_tests)
+TEST_QUALITY := $(if $(QUALITY_SRC),$(BUILD)/tests/quality_tests)
 TEST_SYSTEM := $(if $(SYSTEM_SRC),$(BUILD)/tests/system_tests)
 TEST_ORACLE := $(patsubst tests/oracle/%.cpp,$(BUILD)/tests/%,$(ORACLE_SRC))
 BENCHES := $(patsubst tests/bench/%.cpp,$(BUILD)/bench/%,$(BENCH_SRC))
@@ -155,8 +157,8 @@ TEST_VM_GUEST := $(if $(VM_GUEST_SRC),$(BUILD)/tests/vm_guest_tests)
 ALL_LIBS := $(LIB_DAEMON) $(LIB_HAL) $(LIB_SYNTH) $(LIB_CONFIG) $(LIB_CORE)
 LINK_LIBS := $(DAEMON_LIBS) $(HAL_LIBS) $(CONFIG_LIBS) $(CORE_LIBS) -lpthread
 
-.PHONY: all deps deps-arm64 test test-vm demo bench clean help install check-tests
-all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_SYSTEM) $(TEST_ORACLE) $(BENCHES) $(TEST_VM_GUEST)
+.PHONY: all deps deps-arm64 test test-vm quality demo bench clean help install check-tests
+all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_QUALITY) $(TEST_SYSTEM) $(TEST_ORACLE) $(BENCHES) $(TEST_VM_GUEST)
 
 $(BUILD)/obj/%.o: %.cpp
 	@mkdir -p $(@D)
@@ -206,6 +208,17 @@ $(BUILD)/tests/vm_guest_tests: $(call obj,$(VM_GUEST_SRC)) $(ALL_LIBS)
 	@mkdir -p $(@D)
 	@$(if $(Q),echo "  LD      $@")
 	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(VM_GUEST_SRC)) $(ALL_LIBS) $(LINK_LIBS) $(GTEST_LIBS)
+
+# Quality targets of the open issues, measured against synth ground truth. Not
+# part of `make test` until they hold: `make quality` runs them and prints the
+# figures.
+$(BUILD)/tests/quality_tests: $(call obj,$(QUALITY_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(QUALITY_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS) $(LINK_LIBS) $(GTEST_LIBS)
+
+quality: $(TEST_QUALITY)
+	@tests/run_suites.sh $(TEST_QUALITY)
 
 # The CGAL oracle: CGAL is a test-only dependency (never in the product).
 $(BUILD)/obj/tests/oracle/%.o: OPT := -O1
