@@ -380,6 +380,10 @@ bool png_encode(std::FILE* fp, const PngWriteJob& job, char (&message)[kPngMessa
     return false;
   }
   png_init_io(png, fp);
+  // zlib's fastest level: on a 30-frame 640x480 synth recording the writing
+  // took 1.0 s of CPU instead of 5.8 s at the default level 6, for files
+  // ~15 % larger; recordings and scans are written on the booth's small CPU.
+  png_set_compression_level(png, 1);
   png_set_IHDR(png, info, static_cast<png_uint_32>(job.width), static_cast<png_uint_32>(job.height), job.bit_depth,
                job.color_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
