@@ -246,7 +246,10 @@ deps:
 
 # VM_TESTS=0 leaves out the kernel-driver tests (tests/vm/run.sh; a few minutes).
 VM_TESTS ?= 1
+# The build is the long part of a fresh `make test`: use every core.
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 test: deps
+	@$(MAKE) --no-print-directory -j$(JOBS) all
 	@$(MAKE) --no-print-directory check-tests
 	@$(if $(filter 1,$(VM_TESTS)),$(MAKE) --no-print-directory test-vm)
 
@@ -259,7 +262,7 @@ check-tests: all
 	@tests/run_suites.sh $(TEST_UNIT) $(TEST_INTEG) $(TEST_SYSTEM) $(TEST_ORACLE)
 
 demo: deps
-	@$(MAKE) --no-print-directory $(BIN_CLI)
+	@$(MAKE) --no-print-directory -j$(JOBS) $(BIN_CLI) $(BIN_DAEMON)
 	@tools/demo.sh $(BUILD)
 
 bench: $(BENCHES)
