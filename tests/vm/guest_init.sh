@@ -2,29 +2,31 @@
 # tests/vm/guest_init.sh REPO_ROOT — PID 1 of the guest after switch_root
 # onto the host's root (read-only over 9p).
 #
-# Gives the guest writable /run and /tmp, mounts the results share (virtio
-# tag "results", read-write) at /tmp/vm-out, configfs, starts udevd (libcamera
+# Gives the guest a writable /run (with /run/tmp as TMPDIR; /tmp is left
+# alone, since the repository under test may live there on the shared host
+# root), mounts the results share (virtio tag "results", read-write) at
+# /run/vm-out, configfs, starts udevd (libcamera
 # finds cameras only through udev's database), then runs
-# build/tests/vm_guest_tests with the arguments in /tmp/vm-out/args (and the
-# environment in /tmp/vm-out/env) and
-# writes its exit code to /tmp/vm-out/rc. Always powers the guest off.
+# build/tests/vm_guest_tests with the arguments in /run/vm-out/args (and the
+# environment in /run/vm-out/env) and
+# writes its exit code to /run/vm-out/rc. Always powers the guest off.
 repo=$1
 export PATH=/usr/sbin:/usr/bin:/sbin:/bin
-export HOME=/tmp LANG=C.UTF-8
+export HOME=/run/tmp TMPDIR=/run/tmp LANG=C.UTF-8
 
 finish() {
   echo "VM-GUEST-RC: $1"
-  echo "$1" > /tmp/vm-out/rc 2>/dev/null
+  echo "$1" > /run/vm-out/rc 2>/dev/null
   sync
-  umount /tmp/vm-out 2>/dev/null
+  umount /run/vm-out 2>/dev/null
   /bin/busybox poweroff -f
   echo o > /proc/sysrq-trigger
 }
 
 mount -t tmpfs -o mode=0755 tmpfs /run
-mount -t tmpfs -o mode=1777 tmpfs /tmp
-mkdir -p /tmp/vm-out /dev/pts /dev/shm
-mount -t 9p -o trans=virtio,version=9p2000.L,msize=262144 results /tmp/vm-out || finish setup-failed
+mkdir -p /run/vm-out /run/tmp /dev/pts /dev/shm
+chmod 1777 /run/tmp
+mount -t 9p -o trans=virtio,version=9p2000.L,msize=262144 results /run/vm-out || finish setup-failed
 mount -t configfs configfs /sys/kernel/config || finish setup-failed
 mount -t devpts devpts /dev/pts
 mount -t tmpfs tmpfs /dev/shm
@@ -56,18 +58,18 @@ echo "VM-GUEST: devices:" /dev/video* /dev/media* /dev/v4l-subdev*
 shopt -u nullglob
 
 args=()
-if [ -f /tmp/vm-out/args ]; then
-  mapfile -t args < /tmp/vm-out/args
+if [ -f /run/vm-out/args ]; then
+  mapfile -t args < /run/vm-out/args
 fi
-cd /tmp || finish setup-failed
+cd /run/tmp || finish setup-failed
 # libcamera logs every pipeline step at INFO; keep warnings and errors.
 export LIBCAMERA_LOG_LEVELS='*:WARN'
 # run.sh's VM_GUEST_ENV, one NAME=VALUE a line (e.g. LIBCAMERA_LOG_LEVELS=*:DEBUG).
-if [ -f /tmp/vm-out/env ]; then
+if [ -f /run/vm-out/env ]; then
   while IFS= read -r assignment; do
     [ -n "$assignment" ] && export "$assignment"
-  done < /tmp/vm-out/env
+  done < /run/vm-out/env
 fi
-"$repo/build/tests/vm_guest_tests" --gtest_color=no --gtest_output=xml:/tmp/vm-out/vm_guest_tests.xml "${args[@]}" \
-  2>&1 | tee /tmp/vm-out/vm_guest_tests.log
+"$repo/build/tests/vm_guest_tests" --gtest_color=no --gtest_output=xml:/run/vm-out/vm_guest_tests.xml "${args[@]}" \
+  2>&1 | tee /run/vm-out/vm_guest_tests.log
 finish "${PIPESTATUS[0]}"
