@@ -50,8 +50,13 @@ if [ -x "$daemon" ]; then
     echo "demo: capture failed; daemon log:"; cat "$state/boothscand.log"; exit 1; }
   scan=$(readlink -f "$state/scans/latest")
   echo "demo: scan written to $scan"
-  [ -f "$scan/preview.png" ] && echo "demo: preview at $scan/preview.png"
-  grep -o '"timings_ms"[^}]*}' "$scan/scan.json" | tr -d '\n' | sed 's/  */ /g'; echo
+  if [ -f "$scan/preview.png" ]; then
+    echo "demo: preview at $scan/preview.png"
+  else
+    echo "demo: no preview.png yet (the preview stage is not wired into scans)"
+  fi
+  # scan.json is pretty-printed: the timings are the lines of its "timings_ms" object.
+  echo "demo: timings (ms): $(sed -n '/"timings_ms"/,/}/p' "$scan/scan.json" | sed '1d;$d' | tr -d ' \n')"
   kill -TERM $pid
   wait $pid && echo "demo: boothscand stopped (exit 0)"
   trap - EXIT
