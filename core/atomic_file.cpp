@@ -15,7 +15,7 @@ Result<AtomicFile> AtomicFile::create(const std::filesystem::path& path) {
   file.tmp_path_ = path;
   file.tmp_path_ += ".tmp";
   file.file_ = std::fopen(file.tmp_path_.c_str(), "wb");
-  if (!file.file_) return fail(Errc::Io, path.string() + ": cannot create: " + std::strerror(errno));
+  if (!file.file_) return fail(Errc::Io, file.tmp_path_.string() + ": cannot create: " + std::strerror(errno));
   return file;
 }
 
@@ -63,7 +63,21 @@ Result<void> AtomicFile::commit() {
     ::unlink(tmp_path_.c_str());
     return fail(Errc::Io, path_.string() + ": write failed: " + std::strerror(err));
   }
+  // The rename is durable only once the directory is synced.
+  const int dir_fd = ::open((path_.has_parent_path() ? path_.parent_path() : std::filesystem::path(".")).c_str(),
+                            O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
+  }
   return {};
+}
+
+Result<void> write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes) {
+  auto file = AtomicFile::create(path);
+  if (!file) return std::unexpected(file.error());
+  file->write(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  return file->commit();
 }
 
 Result<void> fsync_directory(const std::filesystem::path& dir) {

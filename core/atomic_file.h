@@ -7,7 +7,9 @@
 #pragma once
 
 #include <cstdio>
+#include <cstddef>
 #include <filesystem>
+#include <span>
 #include <string_view>
 
 #include "core/error.h"
@@ -28,8 +30,10 @@ class AtomicFile {
   std::FILE* stream() const noexcept { return file_; }
   // Appends bytes; errors are latched and reported by commit().
   void write(std::string_view bytes) noexcept;
-  // Flush, fsync, close, rename over the target. Errors: Io (ENOSPC, EIO ...),
-  // naming the path and the system's reason; the temporary is removed.
+  // Flush, fsync, close, rename over the target, then fsync the directory
+  // (best effort: a file system that cannot sync directories still has the
+  // complete file). Errors: Io (ENOSPC, EIO ...), naming the path and the
+  // system's reason; the temporary is removed.
   Result<void> commit();
 
  private:
@@ -39,6 +43,9 @@ class AtomicFile {
   std::filesystem::path path_;
   std::filesystem::path tmp_path_;
 };
+
+// Writes `bytes` to `path` through an AtomicFile. Errors: Io naming the path.
+Result<void> write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes);
 
 // fsync()s a directory so a rename inside it is durable. Errors: Io.
 Result<void> fsync_directory(const std::filesystem::path& dir);

@@ -1,5 +1,7 @@
 #include "core/image_io.h"
 
+#include "core/atomic_file.h"
+
 #include <fcntl.h>
 #include <png.h>
 #include <sys/stat.h>
@@ -32,57 +34,6 @@ struct FileCloser {
   void operator()(std::FILE* fp) const noexcept { std::fclose(fp); }
 };
 using FilePtr = std::unique_ptr<std::FILE, FileCloser>;
-
-// "<path>.tmp", then fsync + rename: a crash leaves either the old file or
-// the new one, never a prefix of the new one. The destructor removes the tmp
-// file unless commit() succeeded.
-class TmpFile {
- public:
-  explicit TmpFile(const fs::path& path) : path_(path), tmp_(path.string() + ".tmp") {}
-  TmpFile(const TmpFile&) = delete;
-  TmpFile& operator=(const TmpFile&) = delete;
-  ~TmpFile() {
-    if (fp_ != nullptr) std::fclose(fp_);
-    if (!committed_) {
-      std::error_code ignored;
-      fs::remove(tmp_, ignored);
-    }
-  }
-
-  Result<std::FILE*> open() {
-    fp_ = std::fopen(tmp_.c_str(), "wb");
-    if (fp_ == nullptr) return fail(Errc::Io, tmp_.string() + ": cannot create (" + errno_text(errno) + ")");
-    return fp_;
-  }
-
-  Result<void> commit() {
-    if (std::fflush(fp_) != 0 || std::ferror(fp_) != 0)
-      return fail(Errc::Io, tmp_.string() + ": write failed (" + errno_text(errno) + ")");
-    if (::fsync(::fileno(fp_)) != 0)
-      return fail(Errc::Io, tmp_.string() + ": fsync failed (" + errno_text(errno) + ")");
-    const int closed = std::fclose(fp_);
-    fp_ = nullptr;
-    if (closed != 0) return fail(Errc::Io, tmp_.string() + ": close failed (" + errno_text(errno) + ")");
-    if (std::rename(tmp_.c_str(), path_.c_str()) != 0)
-      return fail(Errc::Io, path_.string() + ": cannot rename from .tmp (" + errno_text(errno) + ")");
-    committed_ = true;
-    // The rename itself is durable only once the directory is synced; a file
-    // system that cannot sync directories still has the complete file.
-    const fs::path parent = path_.has_parent_path() ? path_.parent_path() : fs::path(".");
-    const int dir_fd = ::open(parent.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (dir_fd >= 0) {
-      ::fsync(dir_fd);
-      ::close(dir_fd);
-    }
-    return {};
-  }
-
- private:
-  fs::path path_;
-  fs::path tmp_;
-  std::FILE* fp_ = nullptr;
-  bool committed_ = false;
-};
 
 Result<FilePtr> open_for_reading(const fs::path& path) {
   FilePtr fp(std::fopen(path.c_str(), "rb"));
@@ -410,14 +361,14 @@ Result<void> check_view(const fs::path& path, ImageView<const Pixel> image) {
 template <class Pixel>
 Result<void> write_png(const fs::path& path, ImageView<const Pixel> image, int bit_depth, int color_type) {
   if (auto ok = check_view(path, image); !ok) return ok;
-  TmpFile tmp(path);
-  auto fp = tmp.open();
-  if (!fp) return std::unexpected(fp.error());
+  auto file = AtomicFile::create(path);
+  if (!file) return std::unexpected(file.error());
   const PngWriteJob job{reinterpret_cast<const std::byte*>(image.data), image.width, image.height, image.stride_bytes,
                         bit_depth, color_type};
   char message[kPngMessageBytes] = {};
-  if (!png_encode(*fp, job, message)) return fail(Errc::Io, path.string() + ": writing PNG failed (" + message + ")");
-  return tmp.commit();
+  if (!png_encode(file->stream(), job, message))
+    return fail(Errc::Io, path.string() + ": writing PNG failed (" + message + ")");
+  return file->commit();
 }
 
 // ---------------------------------------------------------------- libjpeg-turbo
@@ -590,15 +541,6 @@ Result<void> decode_jpeg_into(std::span<const std::uint8_t> bytes, ColorMutView 
     return fail(Errc::InvalidInput, name + ": destination stride " + std::to_string(into.stride_bytes) +
                                         " bytes is shorter than a row");
   return jpeg_decode(tj, bytes, into.data, into.width, into.height, into.stride_bytes, name);
-}
-
-Result<void> write_file_atomically(const fs::path& path, std::span<const std::byte> bytes) {
-  TmpFile tmp(path);
-  auto fp = tmp.open();
-  if (!fp) return std::unexpected(fp.error());
-  if (std::fwrite(bytes.data(), 1, bytes.size(), *fp) != bytes.size())
-    return fail(Errc::Io, path.string() + ".tmp: write failed (" + errno_text(errno) + ")");
-  return tmp.commit();
 }
 
 }  // namespace boothscan::core

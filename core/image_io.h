@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <span>
 
+#include "core/atomic_file.h"  // write_file_atomically, for callers writing JSON beside images
 #include "core/error.h"
 #include "core/frame.h"
 
@@ -71,8 +72,5 @@ Result<void> decode_color(std::span<const std::uint8_t> bytes, ColorImage& into,
 // on a thread (the decompressor handle is kept per thread).
 Result<void> decode_jpeg_into(std::span<const std::uint8_t> bytes, ColorMutView into, const char* what = "<memory>");
 
-// Writes `bytes` to `path` by the same tmp + fsync + rename protocol as the
-// image writers (used for recording.json and scan.json). Errors: Io.
-Result<void> write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes);
 
 }  // namespace boothscan::core

@@ -119,6 +119,10 @@ struct Reconstructor::Impl {
   Result<void> mesh_from_depth(const CaptureView& capture);
   void fill_holes(const Intrinsics& k);
   void texture_from_capture(const CaptureView& capture);
+  MeshTexturing texturing() const {
+    return {std::span<const ObjMaterial>(materials), std::span<const std::uint8_t>(face_material),
+            std::span<const FaceUv>(face_uv)};
+  }
 };
 
 Result<void> Reconstructor::Impl::check_input(const CaptureView& capture) const {
@@ -367,8 +371,7 @@ Result<ScanModel> Reconstructor::Impl::run(const CaptureView& capture) {
   have_model = true;
   ScanModel model;
   model.mesh = &mesh;
-  model.texturing = {std::span<const ObjMaterial>(materials), std::span<const std::uint8_t>(face_material),
-                     std::span<const FaceUv>(face_uv)};
+  model.texturing = texturing();
   model.stats = &stats;
   return model;
 }
@@ -386,10 +389,7 @@ Result<ScanModel> Reconstructor::run(const CaptureView& capture) { return impl_-
 Result<ObjWriteStats> Reconstructor::write(const std::filesystem::path& dir) {
   if (!impl_->have_model) return fail(Errc::InvalidInput, "write: no successful run to write");
   const Clock::time_point t = Clock::now();
-  auto written = write_obj_model(dir, impl_->mesh,
-                                 {std::span<const ObjMaterial>(impl_->materials),
-                                  std::span<const std::uint8_t>(impl_->face_material),
-                                  std::span<const FaceUv>(impl_->face_uv)});
+  auto written = write_obj_model(dir, impl_->mesh, impl_->texturing());
   impl_->stats.timings[Stage::Write] = ms_since(t);
   return written;
 }
