@@ -1,6 +1,8 @@
 #include "core/bridge.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <string>
 
 namespace boothscan::core {
@@ -12,169 +14,209 @@ BridgeBuilder::BridgeBuilder(const Limits& limits) {
   max_loop_ = static_cast<std::size_t>(std::max(limits.max_loop_vertices, 3));
   max_holes_ = static_cast<std::size_t>(std::max(limits.max_holes, 1));
   visited_.resize(max_halfedges_);
-  cycle_.reserve(max_halfedges_);
-  runs_.reserve(max_halfedges_);
+  chains_.reserve(max_halfedges_ / 2);
+  out_.resize(max_loop_ + 1);
+  out_bridge_.resize(max_loop_ + 1);
   storage_.resize(max_holes_ * max_loop_);
+  bridge_storage_.resize(max_holes_ * max_loop_);
   loops_.reserve(max_holes_);
   votes_.resize(256);
 }
 
-bool BridgeBuilder::is_new(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle h) const {
+bool BridgeBuilder::on_body_boundary(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle h) const {
+  if (!mesh.is_boundary(h)) return false;
   const auto e = static_cast<std::size_t>(mesh.edge_handle(h).idx());
-  return e >= marks.was_boundary.size() || marks.was_boundary[e] == 0;
+  if (e < marks.was_boundary.size() && marks.was_boundary[e] != 0) return false;  // the silhouette
+  const auto a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
+  if (mesh.data(a).occluder != 0 || mesh.data(b).occluder != 0) return false;  // the occluder's rim
+  auto behind = [&](Mesh::VertexHandle v) {
+    const auto i = static_cast<std::size_t>(v.idx());
+    return i < marks.behind.size() && marks.behind[i] != 0;
+  };
+  return behind(a) || behind(b);
 }
 
-void BridgeBuilder::emit(const CurtainMarks& marks, std::span<const Mesh::VertexHandle> loop,
-                         Mesh::HalfedgeHandle first, bool bridged, BridgeStats& stats) {
-  stats.longest_loop = std::max(stats.longest_loop, static_cast<int>(loop.size()));
-  if (loop.size() > max_loop_) {
+std::uint8_t BridgeBuilder::vote(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle first,
+                                 int edges) {
+  std::fill(votes_.begin(), votes_.end(), std::uint16_t{0});
+  auto h = first;
+  for (int k = 0; k <= edges; ++k) {
+    const auto v = k < edges ? mesh.from_vertex_handle(h) : mesh.to_vertex_handle(mesh.prev_halfedge_handle(h));
+    const auto i = static_cast<std::size_t>(v.idx());
+    if (i < marks.behind.size() && marks.behind[i] != 0 && votes_[marks.behind[i]] < 0xffff) ++votes_[marks.behind[i]];
+    if (k < edges) h = mesh.next_halfedge_handle(h);
+  }
+  const auto best = std::max_element(votes_.begin() + 1, votes_.end());
+  return static_cast<std::uint8_t>(*best == 0 ? 0 : best - votes_.begin());
+}
+
+void BridgeBuilder::emit(std::uint8_t occluder, Mesh::HalfedgeHandle first, bool bridged, const BridgeParams& params,
+                         BridgeStats& stats) {
+  const std::size_t n = out_count_;
+  stats.longest_loop = std::max(stats.longest_loop, static_cast<int>(n));
+  if (out_overflow_ || n > max_loop_) {
     ++stats.loops_too_long;
+    return;
+  }
+  if (n < static_cast<std::size_t>(std::max(params.min_loop_vertices, 3))) {
+    ++stats.notches;
     return;
   }
   if (loops_.size() >= max_holes_) {
     ++stats.loops_over_limit;
     return;
   }
-  std::fill(votes_.begin(), votes_.end(), std::uint16_t{0});
-  for (auto vh : loop) {
-    const auto i = static_cast<std::size_t>(vh.idx());
-    if (i < marks.behind.size() && marks.behind[i] != 0 && votes_[marks.behind[i]] < 0xffff) ++votes_[marks.behind[i]];
-  }
-  const auto best = std::max_element(votes_.begin() + 1, votes_.end());
-  const auto id = static_cast<std::uint8_t>(*best == 0 ? 0 : best - votes_.begin());
   const std::size_t offset = loops_.size() * max_loop_;
-  if (loop.data() != storage_.data() + offset)
-    std::copy(loop.begin(), loop.end(), storage_.begin() + static_cast<std::ptrdiff_t>(offset));
-  loops_.push_back(BoundaryLoop{std::span<const Mesh::VertexHandle>(storage_.data() + offset, loop.size()), first,
-                                id, bridged});
+  std::copy_n(out_.begin(), n, storage_.begin() + static_cast<std::ptrdiff_t>(offset));
+  std::copy_n(out_bridge_.begin(), n, bridge_storage_.begin() + static_cast<std::ptrdiff_t>(offset));
+  loops_.push_back(BoundaryLoop{std::span<const Mesh::VertexHandle>(storage_.data() + offset, n), first, occluder,
+                                std::span<const std::uint8_t>(bridge_storage_.data() + offset, n), bridged});
+  if (bridged) {
+    ++stats.bridged_loops;
+    for (std::size_t i = 0; i < n; ++i) stats.bridge_edges += out_bridge_[i];
+  } else {
+    ++stats.closed_loops;
+  }
 }
 
-Result<BridgeStats> BridgeBuilder::run(Mesh& mesh, const CurtainMarks& marks, const BridgeParams& params) {
+Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& marks, const BridgeParams& params) {
   if (mesh.n_vertices() > max_vertices_ || mesh.n_halfedges() > max_halfedges_)
     return fail(Errc::LimitExceeded, "bridge: mesh of " + std::to_string(mesh.n_vertices()) +
                                          " vertices exceeds core.limits.max_samples / core.limits.max_triangles");
+  if (!(params.max_bridge_px >= 0) || params.min_loop_vertices < 3)
+    return fail(Errc::InvalidInput, "bridge: core.bridge.max_bridge_px must be >= 0 and "
+                                    "core.bridge.min_loop_vertices >= 3");
   BridgeStats stats;
   loops_.clear();
-  runs_.clear();
+  chains_.clear();
   std::fill_n(visited_.begin(), mesh.n_halfedges(), std::uint8_t{0});
-  auto behind_vertex = [&](Mesh::VertexHandle v) {
-    const auto i = static_cast<std::size_t>(v.idx());
-    return mesh.data(v).occluder == 0 && i < marks.behind.size() && marks.behind[i] != 0;
-  };
-  auto enough_behind = [&](int behind, int total) {
-    return total > 0 && behind >= params.min_behind_fraction * total;
-  };
+  auto body = [&](Mesh::HalfedgeHandle h) { return on_body_boundary(mesh, marks, h); };
+  auto visited = [&](Mesh::HalfedgeHandle h) -> std::uint8_t& { return visited_[static_cast<std::size_t>(h.idx())]; };
 
-  // Phase 1: classify every boundary cycle as it was left by the removal.
-  // Closed holes are emitted now; open runs are only recorded, because
-  // bridging changes the cycles being walked.
+  // Chains: maximal runs of body-boundary halfedges, each starting where the
+  // previous boundary halfedge is not one.
   for (auto h0 : mesh.halfedges()) {
-    if (!mesh.is_boundary(h0) || visited_[static_cast<std::size_t>(h0.idx())]) continue;
-    cycle_.clear();
+    if (visited(h0) || !body(h0) || body(mesh.prev_halfedge_handle(h0))) continue;
+    Chain c;
+    c.first = h0;
+    auto h = h0;
+    for (;;) {
+      visited(h) = 1;
+      ++c.edges;
+      const auto next = mesh.next_halfedge_handle(h);
+      if (!body(next) || visited(next)) break;
+      h = next;
+    }
+    c.last = h;
+    c.occluder = vote(mesh, marks, c.first, c.edges);
+    chains_.push_back(c);
+  }
+  stats.chains = static_cast<int>(chains_.size());
+
+  // Closed cycles made only of body-boundary halfedges: holes as they are.
+  // A cycle winding the other way (positive image area) is the outline of a
+  // piece of body cut free by the removal, not a hole in it.
+  for (auto h0 : mesh.halfedges()) {
+    if (visited(h0) || !body(h0)) continue;
+    out_count_ = 0;
+    out_overflow_ = false;
+    double area2 = 0.0;
     auto h = h0;
     do {
-      visited_[static_cast<std::size_t>(h.idx())] = 1;
-      cycle_.push_back(h);
+      visited(h) = 1;
+      const auto p = mesh.data(mesh.from_vertex_handle(h)).pixel, q = mesh.data(mesh.to_vertex_handle(h)).pixel;
+      area2 += static_cast<double>(p[0]) * q[1] - static_cast<double>(q[0]) * p[1];
+      if (out_count_ <= max_loop_) {
+        out_[out_count_] = mesh.from_vertex_handle(h);
+        out_bridge_[out_count_] = 0;
+      }
+      ++out_count_;
       h = mesh.next_halfedge_handle(h);
-    } while (h != h0 && cycle_.size() < max_halfedges_);
-    const auto n = cycle_.size();
-    std::size_t n_new = 0;
-    for (auto c : cycle_) n_new += is_new(mesh, marks, c);
-    if (n_new == 0) continue;  // a silhouette, untouched
-
-    if (n_new == n) {
-      int behind = 0;
-      double area2 = 0.0;
-      for (auto c : cycle_) {
-        const auto v = mesh.from_vertex_handle(c);
-        behind += behind_vertex(v);
-        const auto p = mesh.data(v).pixel, q = mesh.data(mesh.to_vertex_handle(c)).pixel;
-        area2 += static_cast<double>(p[0]) * q[1] - static_cast<double>(q[0]) * p[1];
-      }
-      // Negative image area: a hole in the surface, not the outline of a part
-      // (see hole_loop.h). The occluder's own outline has positive area.
-      if (!enough_behind(behind, static_cast<int>(n)) || area2 >= 0.0) continue;
-      if (n > max_loop_) {
-        stats.longest_loop = std::max(stats.longest_loop, static_cast<int>(n));
-        ++stats.loops_too_long;
-        continue;
-      }
-      // Vertices go straight into the next free loop slot.
-      if (loops_.size() >= max_holes_) {
-        ++stats.loops_over_limit;
-        continue;
-      }
-      Mesh::VertexHandle* out = storage_.data() + loops_.size() * max_loop_;
-      for (std::size_t i = 0; i < n; ++i) out[i] = mesh.from_vertex_handle(cycle_[i]);
-      emit(marks, std::span<const Mesh::VertexHandle>(out, n), cycle_[0], false, stats);
-      ++stats.closed_loops;
-      continue;
-    }
-    // Mixed cycle: maximal runs of new halfedges between original ones.
-    for (std::size_t i = 0; i < n; ++i) {
-      if (is_new(mesh, marks, cycle_[i]) || !is_new(mesh, marks, cycle_[(i + 1) % n])) continue;
-      const std::size_t s = (i + 1) % n;
-      std::size_t t = s, len = 1;
-      while (is_new(mesh, marks, cycle_[(t + 1) % n])) {
-        t = (t + 1) % n;
-        ++len;
-      }
-      // Interior vertices v1..vk are the ends of the run's halfedges but the last.
-      int behind = 0;
-      for (std::size_t j = 0; j + 1 < len; ++j) behind += behind_vertex(mesh.to_vertex_handle(cycle_[(s + j) % n]));
-      if (!enough_behind(behind, static_cast<int>(len) - 1)) continue;
-      runs_.push_back(cycle_[s]);
-      runs_.push_back(cycle_[t]);
-    }
+    } while (h != h0 && out_count_ <= max_halfedges_);
+    out_overflow_ = out_count_ > max_loop_;
+    if (area2 >= 0.0) continue;
+    std::fill(votes_.begin(), votes_.end(), std::uint16_t{0});
+    emit(vote(mesh, marks, h0, static_cast<int>(std::min(out_count_, max_halfedges_))), h0, false, params, stats);
   }
 
-  // Phase 2: bridge each open run between its intermediate points A and B.
-  for (std::size_t r = 0; r + 1 < runs_.size(); r += 2) {
-    const auto first = runs_[r], last = runs_[r + 1];
-    if (!mesh.is_boundary(first) || !mesh.is_boundary(last)) {
-      ++stats.unbridgeable_runs;
+  // Open chains, longest first, are linked into loops by bridge edges.
+  std::sort(chains_.begin(), chains_.end(), [](const Chain& a, const Chain& b) {
+    return a.edges != b.edges ? a.edges > b.edges : a.first.idx() < b.first.idx();
+  });
+  auto pixel_distance = [&](Mesh::VertexHandle a, Mesh::VertexHandle b) {
+    return static_cast<double>((mesh.data(a).pixel - mesh.data(b).pixel).norm());
+  };
+  for (std::size_t s = 0; s < chains_.size(); ++s) {
+    if (chains_[s].used) continue;
+    out_count_ = 0;
+    out_overflow_ = false;
+    std::uint8_t id = chains_[s].occluder;
+    const auto loop_start = mesh.from_vertex_handle(chains_[s].first);
+    std::size_t c = s;
+    for (;;) {
+      Chain& chain = chains_[c];
+      chain.used = true;
+      // The chain's vertices but its last: from_vertex of each halfedge.
+      auto h = chain.first;
+      for (int k = 0; k < chain.edges; ++k) {
+        if (out_count_ <= max_loop_) {
+          out_[out_count_] = mesh.from_vertex_handle(h);
+          out_bridge_[out_count_] = 0;
+        }
+        ++out_count_;
+        h = mesh.next_halfedge_handle(h);
+      }
+      const auto end = mesh.to_vertex_handle(chain.last);
+      // The nearest start of an unused chain. Chains behind different
+      // occluders are linked too: two forearms crossed in front of the body
+      // hide one region whose boundary is behind one arm above, the other
+      // below.
+      double best = std::numeric_limits<double>::infinity();
+      std::size_t next = chains_.size();
+      for (std::size_t k = 0; k < chains_.size(); ++k) {
+        if (chains_[k].used) continue;
+        const double d = pixel_distance(end, mesh.from_vertex_handle(chains_[k].first));
+        if (d < best) best = d, next = k;
+      }
+      const double home = pixel_distance(end, loop_start);
+      if (next == chains_.size() || best > params.max_bridge_px || home <= best) {
+        // Close the loop: back to its own start, by a bridge edge unless the
+        // chain already arrived there.
+        if (end != loop_start) {
+          if (out_count_ <= max_loop_) {
+            out_[out_count_] = end;
+            out_bridge_[out_count_] = 1;
+          }
+          ++out_count_;
+        }
+        break;
+      }
+      // Bridge to the next chain (no edge when it starts where this ends).
+      if (end != mesh.from_vertex_handle(chains_[next].first)) {
+        if (out_count_ <= max_loop_) {
+          out_[out_count_] = end;
+          out_bridge_[out_count_] = 1;
+        }
+        ++out_count_;
+      }
+      c = next;
+    }
+    out_overflow_ = out_count_ > max_loop_;
+    bool bridged = false;
+    double area2 = 0.0;
+    const std::size_t n = std::min(out_count_, max_loop_);
+    for (std::size_t i = 0; i < n; ++i) {
+      bridged |= out_bridge_[i] != 0;
+      const auto p = mesh.data(out_[i]).pixel, q = mesh.data(out_[(i + 1) % n]).pixel;
+      area2 += static_cast<double>(p[0]) * q[1] - static_cast<double>(q[0]) * p[1];
+    }
+    // A loop that winds like a face's outline encloses no hole (a chain and
+    // its own chord around a bulge of the body's boundary).
+    if (area2 >= 0.0 && !out_overflow_) {
+      ++stats.notches;
       continue;
     }
-    const auto a = mesh.from_vertex_handle(first), b = mesh.to_vertex_handle(last);
-    const auto v1 = mesh.to_vertex_handle(first), vk = mesh.from_vertex_handle(last);
-    if (v1 == vk || mesh.next_halfedge_handle(first) == last) {
-      // One or two interior vertices: a notch, filled outright (no hole).
-      const auto f1 = mesh.add_face(a, v1, vk == v1 ? b : vk);
-      const auto f2 = vk == v1 || !f1.is_valid() ? Mesh::FaceHandle() : mesh.add_face(a, vk, b);
-      stats.bridge_faces += f1.is_valid() + f2.is_valid();
-      if (!f1.is_valid()) ++stats.unbridgeable_runs;
-      continue;
-    }
-    const auto f1 = mesh.add_face(a, v1, vk);
-    if (!f1.is_valid()) {
-      ++stats.unbridgeable_runs;
-      continue;
-    }
-    const auto f2 = mesh.add_face(a, vk, b);
-    stats.bridge_faces += 1 + f2.is_valid();
-    if (!f2.is_valid()) ++stats.unbridgeable_runs;
-    // The hole: v1 .. vk closed by the boundary halfedge vk -> v1.
-    const auto h0 = mesh.find_halfedge(vk, v1);
-    if (!h0.is_valid() || !mesh.is_boundary(h0)) continue;
-    if (loops_.size() >= max_holes_) {
-      ++stats.loops_over_limit;
-      continue;
-    }
-    Mesh::VertexHandle* out = storage_.data() + loops_.size() * max_loop_;
-    std::size_t count = 0;
-    auto h = h0;
-    do {
-      if (count < max_loop_) out[count] = mesh.from_vertex_handle(h);
-      ++count;
-      h = mesh.next_halfedge_handle(h);
-    } while (h != h0 && count <= max_halfedges_);
-    if (count > max_loop_) {
-      stats.longest_loop = std::max(stats.longest_loop, static_cast<int>(count));
-      ++stats.loops_too_long;
-      continue;
-    }
-    emit(marks, std::span<const Mesh::VertexHandle>(out, count), h0, true, stats);
-    ++stats.bridged_loops;
+    emit(id, chains_[s].first, bridged, params, stats);
   }
   return stats;
 }

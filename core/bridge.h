@@ -1,30 +1,36 @@
 // core/bridge.h — stage 7 "bridge": turns what curtain removal opened on the
 // occluded surface into closed hole loops (paper §5.1, Figs. 7-8).
 //
-// Every boundary cycle of the mesh is classified by its halfedges: original
-// (on the boundary before removal, CurtainMarks::was_boundary) or new. Cycles
-// with no new halfedge are silhouettes (outer or inner) and are left alone. A
-// run of new halfedges whose vertices lie behind an occluder
-// (CurtainMarks::behind, occluder trait 0) belongs to the occluded surface:
-//  - a cycle made only of such new halfedges is already a closed hole (the arm
-//    lies inside the body's silhouette): it is reported as is;
-//  - a run that starts and ends on the silhouette (at the two "intermediate
-//    points" A and B) is open: two bridge triangles (A, v1, vk) and (A, vk, B)
-//    close its mouth, v1 and vk being the run's vertices next to A and B. The
-//    hole loop is then v1..vk with the new edge vk->v1; the silhouette runs
-//    over the new edge A->B. (The paper's single triangle (p1, p2, p3) of
-//    eq. 2 would leave p1 on both loops, a non-manifold vertex; the second
-//    triangle keeps every vertex manifold.)
-// Runs of new halfedges on the occluding part (occluder trait > 0) are the
-// part's own new boundary: left for repair (stage 9).
+// After removal, the surface behind an occluder (an arm across the body) is
+// bounded by the far-side vertices of the removed curtain edges: the body's
+// new boundary around the arm's footprint. A halfedge is on that boundary
+// when it is a boundary halfedge now but was not before removal
+// (CurtainMarks::was_boundary), neither end is on an occluder (vertex trait
+// `occluder` 0) and an end lies behind one (CurtainMarks::behind). Maximal runs
+// of such halfedges along next_halfedge() are "chains":
+//  - a boundary cycle made only of them is already a closed hole (the arm lies
+//    wholly inside the body's silhouette) and is reported as is;
+//  - open chains end where the body's new boundary meets the silhouette or
+//    the occluder's own rim (the paper's "intermediate points"). The hole
+//    behind the occluder is then closed by bridge edges, the paper's bridging
+//    triangles' separating side: from the end of a chain to the nearest start
+//    of another chain (at most max_bridge_px away, behind any occluder: two
+//    crossed forearms hide one region), or back to the loop's own start when
+//    that is nearer. The loop's occluder is the one its chains vote for. So the body's boundary above and below
+//    an arm that enters from the side becomes one loop across the arm's
+//    footprint, and no vertex of the occluder is ever on a hole loop (a loop
+//    through the arm's rim would be filled with curtain-like faces).
+// The paper picks its bridging triangle by eq. 2 (largest y difference, small
+// x and z difference); the nearest chain start is that rule's intent in image
+// terms and also covers arms that cross the body at any angle. Bridge edges
+// are created by the fill (stage 8) as sides of its faces; an unfilled loop
+// leaves no trace in the mesh.
 //
-// Output loops follow core/hole_loop.h. Bridge faces get `hole` = 0 (they
-// are seen surface: the silhouette's edge). The mesh stays edge-manifold with
-// its orientation; no vertex is added.
+// Output loops follow core/hole_loop.h. The mesh is not changed here.
 //
 // Fixed memory: scratch and loop storage (max_holes loops of up to
 // max_loop_vertices) sized from Limits at construction; run() allocates
-// nothing in this code (OpenMesh's add_face reuses its own member buffers).
+// nothing.
 #pragma once
 
 #include <cstdint>
@@ -40,18 +46,21 @@
 namespace boothscan::core {
 
 struct BridgeParams {
-  // A run is behind an occluder when at least this fraction of its vertices
-  // carry a `behind` mark (the rest are original surface next to them).
-  double min_behind_fraction = 0.5;  // config: core.bridge.min_behind_fraction
+  // Longest bridge edge from one chain to the next, pixels; the edge that
+  // closes a loop back to its own start has no limit.
+  double max_bridge_px = 48.0;  // config: core.bridge.max_bridge_px
+  // Loops with fewer vertices are notches, not holes: left to repair.
+  int min_loop_vertices = 4;    // config: core.bridge.min_loop_vertices
 };
 
 struct BridgeStats {
+  int chains = 0;            // open chains of the body's new boundary
   int closed_loops = 0;      // hole loops already closed by the removal
-  int bridged_loops = 0;     // open runs closed with bridge triangles
-  int bridge_faces = 0;
+  int bridged_loops = 0;     // loops closed with bridge edges
+  int bridge_edges = 0;
   int loops_too_long = 0;    // loops over core.limits.max_loop_vertices (not in loops())
   int loops_over_limit = 0;  // loops beyond core.limits.max_holes (not in loops())
-  int unbridgeable_runs = 0; // open runs too short for a bridge, or add_face refused
+  int notches = 0;           // loops under min_loop_vertices (not in loops())
   int longest_loop = 0;      // vertices of the longest loop found (reported or not)
 };
 
@@ -60,24 +69,37 @@ class BridgeBuilder {
   explicit BridgeBuilder(const Limits& limits);
 
   // Finds the hole loops behind occluders in `mesh` after curtain removal,
-  // bridging open ones. `marks` are the curtain stage's marks for this mesh.
-  // Errors: LimitExceeded when the mesh exceeds the Limits it was built for.
-  Result<BridgeStats> run(Mesh& mesh, const CurtainMarks& marks, const BridgeParams& params);
+  // closing open ones with bridge edges. `marks` are the curtain stage's
+  // marks for this mesh. Errors: LimitExceeded when the mesh exceeds the
+  // Limits it was built for; InvalidInput for parameters out of range.
+  Result<BridgeStats> run(const Mesh& mesh, const CurtainMarks& marks, const BridgeParams& params);
 
   // Loops found by the last run(); views stay valid until the next run().
   std::span<const BoundaryLoop> loops() const noexcept { return loops_; }
 
  private:
-  bool is_new(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle h) const;
-  void emit(const CurtainMarks& marks, std::span<const Mesh::VertexHandle> loop,
-            Mesh::HalfedgeHandle first, bool bridged, BridgeStats& stats);
+  struct Chain {
+    Mesh::HalfedgeHandle first, last;
+    int edges = 0;
+    std::uint8_t occluder = 0;
+    bool used = false;
+  };
+  bool on_body_boundary(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle h) const;
+  std::uint8_t vote(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle first, int edges);
+  // Appends the next loop from out_ (out_count_ entries) to loops_.
+  void emit(std::uint8_t occluder, Mesh::HalfedgeHandle first, bool bridged, const BridgeParams& params,
+            BridgeStats& stats);
 
   std::size_t max_vertices_, max_halfedges_, max_loop_;
   std::size_t max_holes_;
   std::vector<std::uint8_t> visited_;           // per halfedge
-  std::vector<Mesh::HalfedgeHandle> cycle_;     // one boundary cycle
-  std::vector<Mesh::HalfedgeHandle> runs_;      // (first, last) halfedge of each bridgeable run
+  std::vector<Chain> chains_;
+  std::vector<Mesh::VertexHandle> out_;         // the loop being built (up to max_loop + 1)
+  std::vector<std::uint8_t> out_bridge_;
+  std::size_t out_count_ = 0;
+  bool out_overflow_ = false;
   std::vector<Mesh::VertexHandle> storage_;     // loop vertices, max_holes * max_loop
+  std::vector<std::uint8_t> bridge_storage_;    // bridge flags, max_holes * max_loop
   std::vector<BoundaryLoop> loops_;
   std::vector<std::uint16_t> votes_;            // occluder id histogram (256)
 };

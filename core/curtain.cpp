@@ -53,7 +53,8 @@ double CurtainRemover::edge_weight(const Mesh& mesh, Mesh::EdgeHandle eh) {
   return w * (std::abs(d[2]) - std::abs(d[0]) - std::abs(d[1]));
 }
 
-bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2f p1, const CurtainParams& params) {
+bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2f p1, const CurtainParams& params,
+                             float z0_mm, float z1_mm) {
   const OpenMesh::Vec2f d = p1 - p0;
   const float span = std::max(std::abs(d[0]), std::abs(d[1]));
   if (!(span > 0.f)) return false;
@@ -64,56 +65,61 @@ bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2
   auto inside = [&](OpenMesh::Vec2f p) {
     return p[0] >= -0.5f && p[1] >= -0.5f && p[0] <= depth.width - 0.5f && p[1] <= depth.height - 0.5f;
   };
-  // Profile: up to `margin` samples before p0, inner+1 samples p0..p1, up to
-  // `margin` after p1. The margins stop at the image border and at pixels
-  // without depth (background says nothing about the surface).
-  profile_.clear();
-  int before = 0;
-  for (int i = 1; i <= margin; ++i, ++before) {
-    const OpenMesh::Vec2f p = p0 - dir * static_cast<float>(i);
-    if (!inside(p) || depth_at(depth, p[0], p[1]) == 0) break;
-  }
-  for (int i = before; i >= 1; --i) {
-    const OpenMesh::Vec2f p = p0 - dir * static_cast<float>(i);
-    profile_.push_back(depth_at(depth, p[0], p[1]));
-  }
+  // Endpoint depths: the first and last valid pixel between the endpoints.
+  // Pixels without depth between them (a sensor drops pixels along
+  // discontinuities) are skipped; none valid at all means no surface to judge.
+  float z0 = 0.f, z1 = 0.f;
+  bool gap = false;
   for (int i = 0; i <= inner; ++i) {
     const OpenMesh::Vec2f p = p0 + d * (static_cast<float>(i) / static_cast<float>(inner));
     const std::uint16_t z = depth_at(depth, p[0], p[1]);
-    // A hole in the depth between the endpoints is a discontinuity.
-    if (z == 0) return true;
-    profile_.push_back(z);
+    if (z == 0) {
+      gap = true;
+      continue;
+    }
+    if (z0 == 0.f) z0 = z;
+    z1 = z;
   }
-  for (int i = 1; i <= margin; ++i) {
-    const OpenMesh::Vec2f p = p1 + dir * static_cast<float>(i);
-    if (!inside(p)) break;
-    const std::uint16_t z = depth_at(depth, p[0], p[1]);
-    if (z == 0) break;
-    profile_.push_back(z);
-  }
-  // diffs_[k] = |profile[k+1] - profile[k]|: [0, before) lead to p0,
-  // [before, before+inner) lie between the endpoints, the rest follow p1.
-  diffs_.clear();
-  for (std::size_t i = 1; i < profile_.size(); ++i) diffs_.push_back(std::abs(profile_[i] - profile_[i - 1]));
-  const auto b = static_cast<std::ptrdiff_t>(before), e = b + inner;
-  const float jump = *std::max_element(diffs_.begin() + b, diffs_.begin() + e);
+  if (z0 == 0.f && !(z0_mm > 0.f && z1_mm > 0.f)) return false;
+  // The vertices' own depths where given: a silhouette vertex on the rim of a
+  // hole in the mask has no depth pixel of its own.
+  if (z0_mm > 0.f && z1_mm > 0.f) z0 = z0_mm, z1 = z1_mm;
+  const float jump = std::abs(z1 - z0);
   if (jump < params.min_step_mm) return false;
-  // No context on one side (image border, silhouette): a ramp cut by the
-  // silhouette looks like a step; keep the surface. A curtain edge there has
-  // neighbours with context whose far vertex deletion takes its faces.
-  if (b == 0 || e == static_cast<std::ptrdiff_t>(diffs_.size())) return false;
-  auto median = [](auto first, auto last) -> double {
-    if (first == last) return 0.0;
-    auto mid = first + (last - first) / 2;
-    std::nth_element(first, mid, last);
+  // Context: up to `margin` valid pixels beyond each endpoint, outward,
+  // skipping pixels without depth (edge loss, flying-pixel rejection) for up
+  // to twice the margin; the image border ends it. The median change per
+  // pixel there is the surface's own slope.
+  auto context_slope = [&](OpenMesh::Vec2f from, OpenMesh::Vec2f step, float z_end) -> float {
+    profile_.clear();
+    profile_.push_back(z_end);
+    for (int i = 1; i <= 2 * margin && static_cast<int>(profile_.size()) <= margin; ++i) {
+      const OpenMesh::Vec2f p = from + step * static_cast<float>(i);
+      if (!inside(p)) break;
+      const std::uint16_t z = depth_at(depth, p[0], p[1]);
+      if (z != 0) profile_.push_back(z);
+    }
+    if (profile_.size() < 2) return -1.f;  // no context: the silhouette or the border
+    diffs_.clear();
+    for (std::size_t i = 1; i < profile_.size(); ++i) diffs_.push_back(std::abs(profile_[i] - profile_[i - 1]));
+    auto mid = diffs_.begin() + static_cast<std::ptrdiff_t>(diffs_.size() / 2);
+    std::nth_element(diffs_.begin(), mid, diffs_.end());
     return *mid;
   };
+  const float before = context_slope(p0, -dir, z0);
+  const float after = context_slope(p1, dir, z1);
+  // No context on one side (image border, silhouette): a ramp cut by the
+  // silhouette looks like a step; keep the surface. A curtain edge there has
+  // neighbours with context whose removal takes its faces.
+  if (before < 0.f || after < 0.f) return false;
   // A ramp changes by about as much per pixel beside the edge as along it; a
-  // step is one jump between surfaces that are flat next to it. Either side
-  // sloping like the jump makes it a ramp (also where a ramp ends on a flat).
-  const double typical = std::max({median(diffs_.begin(), diffs_.begin() + b),
-                                   median(diffs_.begin() + e, diffs_.end()), params.noise_mm});
-  return jump >= params.step_ratio * typical;
+  // step is one jump between surfaces that are flat next to it. The jump must
+  // exceed step_ratio times what the steeper side's slope would give over the
+  // edge's length (a gap of missing pixels between the endpoints counts as a
+  // discontinuity already, so only the noise floor applies there).
+  const double typical = std::max<double>({before, after, params.noise_mm});
+  if (gap) return jump >= params.step_ratio * params.noise_mm;
+  return jump >= params.step_ratio * typical * inner;
 }
 
 int CurtainRemover::find_root(int v) {
@@ -228,7 +234,8 @@ Result<CurtainStats> CurtainRemover::run(Mesh& mesh, DepthView depth, const Curt
     const auto h = mesh.halfedge_handle(eh, 0);
     const auto a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
     if (params.test != CurtainTest::Otsu &&
-        !is_step(depth, mesh.data(a).pixel, mesh.data(b).pixel, params)) {
+        !is_step(depth, mesh.data(a).pixel, mesh.data(b).pixel, params, static_cast<float>(mesh.point(a)[2] * 1e3),
+                 static_cast<float>(mesh.point(b)[2] * 1e3))) {
       ++stats.ramp_edges;
       continue;
     }

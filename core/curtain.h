@@ -57,13 +57,15 @@ struct CurtainParams {
   CurtainRemoval removal = CurtainRemoval::Faces;  // config: core.curtain.removal
   CurtainTest test = CurtainTest::Step;            // config: core.curtain.test
   // (Otsu's histogram has 256 bins over [0, max F], fixed at construction.)
-  // Step test: the depth image is sampled along the edge, extended by
-  // margin_px on both sides. A step has one jump between the endpoints of at
-  // least min_step_mm and step_ratio times the median change per sample.
-  int margin_px = 3;  // 0..16
+  // Step test: the depth image is sampled along the edge and up to margin_px
+  // valid pixels beyond each end (pixels without depth are skipped). A step
+  // changes by at least min_step_mm between the endpoints, and by at least
+  // step_ratio times what the steeper side's median slope per pixel would
+  // give over the edge's length in pixels.
+  int margin_px = 5;  // 0..16
   double min_step_mm = 30.0;
-  double step_ratio = 4.0;
-  double noise_mm = 4.0;  // floor for the median change (sensor quantisation)
+  double step_ratio = 2.0;
+  double noise_mm = 4.0;  // floor for the median change per pixel (sensor noise, quantisation)
 };
 
 struct CurtainStats {
@@ -106,8 +108,10 @@ class CurtainRemover {
 
   // F of eq. 1 for one edge (metres). Public for tests.
   static double edge_weight(const Mesh& mesh, Mesh::EdgeHandle eh);
-  // The step test on the depth profile between two pixel positions.
-  bool is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2f p1, const CurtainParams& params);
+  // The step test on the depth profile between two pixel positions; z0_mm and
+  // z1_mm are the endpoints' depths when known (both > 0), else the image's.
+  bool is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2f p1, const CurtainParams& params,
+               float z0_mm = 0.f, float z1_mm = 0.f);
 
  private:
   int find_root(int v);

@@ -57,6 +57,7 @@ HoleFiller::HoleFiller(const Limits& limits)
   const auto new_vertices = static_cast<std::size_t>(max_new_vertices_);
   sigma_new_.reserve(new_vertices);
   patch_.reserve(n + 2 * new_vertices);
+  prefair_.resize(new_vertices);
   // Thin-plate rows reach the 2-ring: ~(valence+1)^2 entries, 64 covers valence 7.
   triplets_.reserve(new_vertices * 64);
   rhs_.resize(static_cast<Eigen::Index>(new_vertices), 3);
@@ -77,7 +78,8 @@ float HoleFiller::sigma_of(Mesh::VertexHandle vh) const noexcept {
 }
 
 Result<HoleFillStats> HoleFiller::fill(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, std::uint16_t hole_id,
-                                       const Intrinsics& intrinsics, const HoleFillParams& params) {
+                                       const Intrinsics& intrinsics, const HoleFillParams& params,
+                                       std::span<const std::uint8_t> bridge_after) {
   HoleFillStats stats;
   const auto n = static_cast<std::int64_t>(loop.size());
   if (n > max_loop_)
@@ -98,10 +100,15 @@ Result<HoleFillStats> HoleFiller::fill(Mesh& mesh, std::span<const Mesh::VertexH
     const bool valid = a.is_valid() && b.is_valid() && static_cast<std::size_t>(a.idx()) < mesh.n_vertices() &&
                        static_cast<std::size_t>(b.idx()) < mesh.n_vertices();
     const auto h = valid ? mesh.find_halfedge(a, b) : Mesh::HalfedgeHandle();
+    const bool bridge = static_cast<std::size_t>(i) < bridge_after.size() && bridge_after[static_cast<std::size_t>(i)];
+    // A bridge edge becomes a side of a new face; if the two vertices are
+    // already joined, only a free boundary halfedge in loop order will do.
+    if (bridge && valid && a != b && !mesh.find_halfedge(b, a).is_valid()) continue;
     if (!h.is_valid() || !mesh.is_boundary(h))
       return fail(Errc::InvalidInput, loop_name(hole_id) + ": loop vertices " + std::to_string(i) + " and " +
                                           std::to_string((i + 1) % n) +
-                                          " are not joined by a boundary halfedge in loop order");
+                                          " are not joined by a boundary halfedge in loop order" +
+                                          (bridge ? " (and cannot be bridged: they are joined by an edge)" : ""));
   }
 
   n_ = static_cast<int>(n);
@@ -125,7 +132,20 @@ Result<HoleFillStats> HoleFiller::fill(Mesh& mesh, std::span<const Mesh::VertexH
   stats.vertices_added = static_cast<int>(mesh.n_vertices() - base_vertex_);
   stats.faces_added = static_cast<int>(patch_.size());
 
+  // Fairing, checked: the thin plate has no outer ring to lean on along a
+  // bridge edge and can swing new vertices past it, turning faces away from
+  // the camera; then the membrane (which keeps each vertex within its
+  // neighbours), and failing that the refined positions as they were.
+  const std::size_t added = mesh.n_vertices() - base_vertex_;
+  for (std::size_t i = 0; i < added; ++i) prefair_[i] = mesh.point(Mesh::VertexHandle(static_cast<int>(base_vertex_ + i)));
   Result<void> faired = fair(mesh, params.fairing_order);
+  for (int order = params.fairing_order - 1; faired && order >= 0 && patch_faces_away(mesh); --order) {
+    for (std::size_t i = 0; i < added; ++i)
+      mesh.set_point(Mesh::VertexHandle(static_cast<int>(base_vertex_ + i)), prefair_[i]);
+    faired = fair(mesh, order);
+    stats.fairing_order_used = order;
+  }
+  if (faired && stats.fairing_order_used < 0) stats.fairing_order_used = params.fairing_order;
   for (std::size_t i = base_vertex_; i < mesh.n_vertices(); ++i) {
     const Mesh::VertexHandle vh(static_cast<int>(i));
     const auto& p = mesh.point(vh);
@@ -160,7 +180,8 @@ Result<void> HoleFiller::triangulate(Mesh& mesh, std::span<const Mesh::VertexHan
     sigma_loop_[static_cast<std::size_t>(i)] = count ? static_cast<float>(sum / count) : 0.f;
     loop_index_[static_cast<std::size_t>(i)] = {vh.idx(), i};
     const auto h = mesh.find_halfedge(vh, loop[static_cast<std::size_t>((i + 1) % n)]);
-    const auto outside = mesh.face_handle(mesh.opposite_halfedge_handle(h));
+    // A bridge edge (no halfedge yet) has no face outside the loop.
+    const auto outside = h.is_valid() ? mesh.face_handle(mesh.opposite_halfedge_handle(h)) : Mesh::FaceHandle();
     outside_normal_[static_cast<std::size_t>(i)] = outside.is_valid() ? mesh.calc_face_normal(outside) : Vec3(0, 0, 0);
   }
   std::sort(loop_index_.begin(), loop_index_.begin() + n);
@@ -236,6 +257,10 @@ Result<void> HoleFiller::triangulate(Mesh& mesh, std::span<const Mesh::VertexHan
             nrm = Vec3(0, 0, 0);
           } else {
             nrm /= len;
+            // A hole seen by the camera (at the origin) is filled facing it: a
+            // triangle turned away from it folds the patch, as bad as a
+            // degenerate one (still used when nothing else closes the loop).
+            if (OpenMesh::dot(nrm, pi + pm + pk) > 0) cmin = std::min<double>(cmin, kDegenerate);
             cmin = std::min(cmin, dihedral_cos(nrm, row_normal_[static_cast<std::size_t>(m)]));
             cmin = std::min(cmin, dihedral_cos(nrm, cell_normal(m, k)));
             if (top) cmin = std::min(cmin, dihedral_cos(nrm, outside_normal_[static_cast<std::size_t>(n - 1)]));
@@ -317,10 +342,12 @@ void HoleFiller::refine(Mesh& mesh, std::uint16_t hole_id, const HoleFillParams&
       for (auto vh : mesh.fv_range(fh)) v[j++] = vh;
       const Vec3 centroid = (mesh.point(v[0]) + mesh.point(v[1]) + mesh.point(v[2])) / 3.0;
       const double sigma_c = (sigma_of(v[0]) + sigma_of(v[1]) + sigma_of(v[2])) / 3.0;
-      bool split = false;
+      // Liepa §4: split when, for every corner, alpha times its distance to
+      // the centroid exceeds both the centroid's and the corner's scale.
+      bool split = true;
       for (auto vh : v) {
         const double d = alpha * (centroid - mesh.point(vh)).norm();
-        split = split || (d > sigma_c && d > sigma_of(vh));
+        split = split && d > sigma_c && d > sigma_of(vh);
       }
       if (!split) continue;
       if (sigma_new_.size() >= static_cast<std::size_t>(max_new_vertices_) ||
@@ -344,6 +371,17 @@ void HoleFiller::refine(Mesh& mesh, std::uint16_t hole_id, const HoleFillParams&
     relax_all();
     if (stats.refinement_capped) break;
   }
+}
+
+bool HoleFiller::patch_faces_away(const Mesh& mesh) const {
+  for (auto fh : patch_) {
+    Vec3 p[3];
+    int j = 0;
+    for (auto vh : mesh.fv_range(fh)) p[j++] = mesh.point(vh);
+    const Vec3 nrm = OpenMesh::cross(p[1] - p[0], p[2] - p[0]);
+    if (OpenMesh::dot(nrm, p[0] + p[1] + p[2]) > 0) return true;
+  }
+  return false;
 }
 
 Result<void> HoleFiller::fair(Mesh& mesh, int order) {

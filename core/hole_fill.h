@@ -14,7 +14,8 @@
 // `pixel` = their projection through the depth intrinsics.
 //
 // Loop input: the loop's vertices in boundary-halfedge order, i.e. for every i
-// the mesh has a boundary halfedge (no face) from loop[i] to loop[(i+1) % n] —
+// (but bridge edges, see fill()) the mesh has a boundary halfedge (no face)
+// from loop[i] to loop[(i+1) % n] —
 // the order in which next_halfedge() walks the hole's boundary halfedges. The
 // new faces use those halfedges, so they inherit the orientation of the
 // surrounding surface (normals toward the camera on a frontal surface).
@@ -62,6 +63,7 @@ struct HoleFillStats {
   int vertices_added = 0;
   double max_dihedral_deg = 0;     // of the minimum-weight triangulation (before refinement)
   bool refinement_capped = false;  // refinement stopped at the vertex or face budget
+  int fairing_order_used = -1;     // order kept (lower than asked when a higher one turned faces away)
 };
 
 class HoleFiller {
@@ -80,8 +82,13 @@ class HoleFiller {
   //   Solver         the fairing system could not be factorised (the fill is
   //                  then left unfaired, its faces in place)
   // On LimitExceeded / InvalidInput the mesh is unchanged.
+  // `bridge_after` (optional, one flag per loop position): 1 where
+  // loop[i] -> loop[i+1] is a bridge edge (core/hole_loop.h) that the fill
+  // creates as a side of one of its faces; the two vertices must then not be
+  // joined by an edge already (unless by a boundary halfedge in loop order).
   Result<HoleFillStats> fill(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, std::uint16_t hole_id,
-                             const Intrinsics& intrinsics, const HoleFillParams& params = {});
+                             const Intrinsics& intrinsics, const HoleFillParams& params = {},
+                             std::span<const std::uint8_t> bridge_after = {});
 
  private:
   struct Weight {
@@ -93,6 +100,7 @@ class HoleFiller {
   void refine(Mesh& mesh, std::uint16_t hole_id, const HoleFillParams& params, HoleFillStats& stats);
   bool relax(Mesh& mesh, std::uint16_t hole_id, Mesh::EdgeHandle eh);
   Result<void> fair(Mesh& mesh, int order);
+  bool patch_faces_away(const Mesh& mesh) const;  // a patch face turned away from the camera
   float sigma_of(Mesh::VertexHandle vh) const noexcept;
 
   int max_loop_ = 0;
@@ -117,6 +125,7 @@ class HoleFiller {
   std::vector<float> sigma_loop_;
   std::vector<float> sigma_new_;
   std::vector<Mesh::FaceHandle> patch_;
+  std::vector<OpenMesh::Vec3d> prefair_;  // new vertices' positions before fairing
   std::vector<Eigen::Triplet<double>> triplets_;
   Eigen::MatrixX3d rhs_;
   Eigen::MatrixX3d solution_;

@@ -297,7 +297,7 @@ void Reconstructor::Impl::fill_holes(const Intrinsics& k) {
   std::uint16_t hole_id = 0;
   for (const BoundaryLoop& loop : bridge.loops()) {
     ++hole_id;
-    auto filled = filler.fill(mesh, loop.vertices, hole_id, k, params.fill);
+    auto filled = filler.fill(mesh, loop.vertices, hole_id, k, params.fill, loop.bridge_after);
     if (filled) {
       ++stats.holes_filled;
     } else if (filled.error().code == Errc::LimitExceeded) {

@@ -41,7 +41,7 @@ struct ReconstructParams {
   SampleFilterParams sample_filter;
   CurtainParams curtain;
   BridgeParams bridge;
-  HoleFillParams fill{.refine = false};
+  HoleFillParams fill;  // Liepa with refinement and checked fairing (hole_fill.h)
   RepairParams repair;
   SmoothParams smooth;
   bool fill_holes = true;  // false: leave the holes open (for measurement)

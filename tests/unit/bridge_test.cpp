@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "core/curtain.h"
+#include "core/hole_fill.h"
 #include "tests/support/test_meshes.h"
 
 namespace boothscan::core {
@@ -42,13 +43,19 @@ struct Pipeline {
   BridgeStats stats;
 };
 
-// Every step of the loop is a boundary halfedge, the last one returns to the
-// first vertex, and `first` is the halfedge out of vertices[0].
+// Every step of the loop is a boundary halfedge, or a bridge edge between two
+// vertices not yet joined; the last step returns to the first vertex, and
+// `first` is the halfedge out of vertices[0].
 void expect_closed_boundary_loop(const Mesh& mesh, const BoundaryLoop& loop) {
   ASSERT_GE(loop.vertices.size(), 3u);
+  ASSERT_EQ(loop.bridge_after.size(), loop.vertices.size());
   for (std::size_t i = 0; i < loop.vertices.size(); ++i) {
     const auto a = loop.vertices[i], b = loop.vertices[(i + 1) % loop.vertices.size()];
     const auto h = mesh.find_halfedge(a, b);
+    if (loop.bridge_after[i]) {
+      EXPECT_FALSE(h.is_valid()) << "bridge edge " << i << " joins vertices that already share an edge";
+      continue;
+    }
     ASSERT_TRUE(h.is_valid()) << "no edge between loop vertices " << i << " and " << i + 1;
     EXPECT_TRUE(mesh.is_boundary(h)) << "loop step " << i << " is not a boundary halfedge";
   }
@@ -129,14 +136,41 @@ TEST(Bridge, ClosesTheOpenBoundaryOfABarFromTheImageBorder) {
   const auto& loop = p.bridge.loops()[0];
   EXPECT_TRUE(loop.bridged);
   EXPECT_EQ(p.stats.bridged_loops, 1);
-  EXPECT_EQ(p.stats.bridge_faces, 2);
+  EXPECT_EQ(p.stats.bridge_edges, 1) << "one bridge edge closes the body's boundary around the bar";
   EXPECT_EQ(loop.occluder, 1);
   expect_closed_boundary_loop(p.mesh, loop);
-  for (auto vh : loop.vertices) EXPECT_GT(p.mesh.point(vh)[2], 1.8) << "loop vertex on the bar";
+  for (auto vh : loop.vertices) {
+    EXPECT_GT(p.mesh.point(vh)[2], 1.8) << "loop vertex on the bar";
+    EXPECT_EQ(p.mesh.data(vh).occluder, 0);
+  }
+  // The loop spans the bar's footprint: above and below it.
+  const Box b = pixel_box(p.mesh, loop);
+  EXPECT_GT(b.v1 - b.v0, 6.f) << "the loop runs on both sides of the bar";
+}
+
+TEST(Bridge, ItsBridgedLoopFillsBehindTheBarWithAManifoldPatch) {
+  Pipeline p(bridge_limits());
+  const auto scene = test_support::bar_to_border();
+  p.run(scene);
+  ASSERT_EQ(p.bridge.loops().size(), 1u);
+  const auto& loop = p.bridge.loops()[0];
+  HoleFiller filler(p.limits);
+  auto filled = filler.fill(p.mesh, loop.vertices, 1, scene.intrinsics, {}, loop.bridge_after);
+  ASSERT_TRUE(filled) << filled.error().message;
+  EXPECT_GT(filled->faces_added, 0);
+  int behind_bar = 0;
+  for (auto fh : p.mesh.faces()) {
+    if (p.mesh.data(fh).hole != 1) continue;
+    for (auto vh : p.mesh.fv_range(fh))
+      EXPECT_GT(p.mesh.point(vh)[2], 1.8) << "a filled face reaches the bar: a curtain, not the body behind";
+    const auto c = (p.mesh.data(*p.mesh.fv_begin(fh)).pixel);
+    behind_bar += c[1] >= 20.f && c[1] <= 27.f;
+  }
+  EXPECT_GT(behind_bar, 0) << "no filled face lies behind the bar (rows 20..27)";
   const auto m = check_manifold(p.mesh);
-  EXPECT_EQ(m.complex_vertices, 0) << "the two bridge triangles keep every vertex manifold";
-  EXPECT_EQ(m.flipped_faces, 0);
+  EXPECT_EQ(m.complex_vertices, 0);
   EXPECT_EQ(m.bad_edges, 0);
+  EXPECT_EQ(m.flipped_faces, 0);
 }
 
 TEST(Bridge, ReportsALoopOverTheLengthLimitInsteadOfDroppingItSilently) {
@@ -153,7 +187,7 @@ TEST(Bridge, FindsNoHoleWithoutOcclusion) {
   Pipeline p(bridge_limits());
   p.run(test_support::steep_ramp());
   EXPECT_TRUE(p.bridge.loops().empty());
-  EXPECT_EQ(p.stats.bridge_faces, 0);
+  EXPECT_EQ(p.stats.bridge_edges, 0);
 }
 
 }  // namespace
