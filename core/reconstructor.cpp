@@ -24,23 +24,28 @@ std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_s
 // Depth for a silhouette point: the smoothed, rounded contour may sit a pixel
 // off the mask, so take the nearest masked pixel within a few pixels (ring by
 // ring) — the point belongs to the surface it outlines.
-float boundary_depth_mm(DepthView masked, int x, int y) {
+struct BoundaryDepth {
+  float depth_mm = 0.f;
+  int x = 0, y = 0;  // the pixel it was read at
+};
+
+BoundaryDepth boundary_depth_mm(DepthView masked, int x, int y) {
   constexpr int kMaxRadius = 3;
   for (int r = 0; r <= kMaxRadius; ++r) {
-    std::uint16_t best = 0;
+    BoundaryDepth best;
     for (int dy = -r; dy <= r; ++dy)
       for (int dx = -r; dx <= r; ++dx) {
         if (std::max(std::abs(dx), std::abs(dy)) != r) continue;
         const int u = x + dx, v = y + dy;
         if (u < 0 || v < 0 || u >= masked.width || v >= masked.height) continue;
         const std::uint16_t d = masked.at(u, v);
-        // Of equally near pixels the nearest to the camera: on a contour
-        // between an arm and the body behind it, the outline is the arm's.
-        if (d != 0 && (best == 0 || d < best)) best = d;
+        // The nearest valid depth: the silhouette's own surface, not the
+        // background or a flying pixel behind it.
+        if (d != 0 && (best.depth_mm == 0.f || d < best.depth_mm)) best = {static_cast<float>(d), u, v};
       }
-    if (best != 0) return best;
+    if (best.depth_mm != 0.f) return best;
   }
-  return 0.f;
+  return {};
 }
 
 }  // namespace
@@ -69,6 +74,7 @@ struct Reconstructor::Impl {
   std::vector<PixelPoint> points;  // silhouette points, then samples: the CDT input
   std::vector<ConstraintEdge> constraints;
   std::vector<LiftPoint> lift_points;
+  std::vector<PixelPoint> boundary_pixel;  // per silhouette point: the pixel its depth was read at
   std::vector<LiftTriangle> triangles;
   Mesh mesh;
 
@@ -103,6 +109,7 @@ struct Reconstructor::Impl {
         points(static_cast<std::size_t>(l.max_samples + l.max_contour_points)),
         constraints(static_cast<std::size_t>(l.max_contour_points)),
         lift_points(points.size()),
+        boundary_pixel(static_cast<std::size_t>(l.max_contour_points)),
         triangles(static_cast<std::size_t>(l.max_triangles)),
         materials(1),
         blank(1, 1) {
@@ -241,7 +248,9 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
     lp.v = static_cast<float>(p.y);
     if (i < n_contour) {
       lp.kind = VertexKind::Silhouette;
-      lp.depth_mm = boundary_depth_mm(masked.view(), p.x, p.y);
+      const BoundaryDepth b = boundary_depth_mm(masked.view(), p.x, p.y);
+      lp.depth_mm = b.depth_mm;
+      boundary_pixel[static_cast<std::size_t>(i)] = {b.x, b.y};
     } else {
       lp.kind = VertexKind::Sample;
       lp.depth_mm = masked.view().at(p.x, p.y);
@@ -250,6 +259,21 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   auto lifted = lifter.run(std::span(lift_points.data(), static_cast<std::size_t>(n_points)),
                            std::span(triangles.data(), cdt_triangles.size()), k, mesh);
   if (!lifted) return std::unexpected(lifted.error());
+  // A silhouette vertex sits on the smoothed contour, up to a pixel or two
+  // off the surface it bounds; at the body's flanks, where the surface runs
+  // almost along the rays, that is several millimetres. Its 3D position is
+  // taken from the pixel its depth came from (the vertex keeps its contour
+  // pixel for the 2D stages).
+  {
+    const auto vertex_of = lifter.vertex_of_point();
+    for (int i = 0; i < n_contour; ++i) {
+      const auto vh = vertex_of[static_cast<std::size_t>(i)];
+      if (!vh.is_valid()) continue;
+      const PixelPoint q = boundary_pixel[static_cast<std::size_t>(i)];
+      const double z = mesh.point(vh)[2];
+      mesh.set_point(vh, Mesh::Point((q.x - k.cx) * z / k.fx, (q.y - k.cy) * z / k.fy, z));
+    }
+  }
   stats.samples = *kept;
   stats.contour_points = n_contour;
   stats.triangles = lifted->faces;
