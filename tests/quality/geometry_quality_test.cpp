@@ -1,0 +1,121 @@
+// The geometry stages (1-10) on synth scenes, measured against the synth
+// ground truth with core/metrics, asserting the targets of the geometry
+// issue: curtain residue <= 0.1 % of the area, hidden-surface completeness
+// >= 95 % and RMS <= 10 mm, visible-surface RMS <= 5 mm, a valid mesh, and on
+// no-occlusion no hole filled. Each case also prints its row, so
+// `build/tests/quality_tests --gtest_filter='GeometryQuality*'` is the
+// measurement behind the README's geometry table.
+#include <gtest/gtest.h>
+
+#include <cctype>
+#include <cstdio>
+#include <string>
+#include <tuple>
+
+#include "core/metrics.h"
+#include "core/reconstructor.h"
+#include "tools/synth/synth.h"
+#include "tools/synth/truth.h"
+
+namespace boothscan::core {
+namespace {
+
+struct Case {
+  synth::ScenarioId scenario;
+  synth::BoothKind booth;
+  bool use_background;
+};
+
+std::string case_name(const Case& c) {
+  std::string s(synth::scenario_name(c.scenario));
+  s += "/";
+  s += synth::booth_name(c.booth);
+  if (c.booth != synth::BoothKind::Open) s += c.use_background ? "+background" : "-no-background";
+  return s;
+}
+
+struct GeometryRun {
+  ReconstructStats stats;
+  QualityReport report;
+};
+
+GeometryRun reconstruct_and_evaluate(const Case& c, std::uint64_t seed = 1) {
+  synth::SynthParams params;
+  params.scenario = c.scenario;
+  params.booth = c.booth;
+  params.seed = seed;
+  // The capture frame of the default 30-frame sequence (its pose depends on
+  // the length of the motion).
+  auto out = synth::render_sequence(params);
+  EXPECT_TRUE(out) << out.error().message;
+  if (!out) return {};
+  Reconstructor reconstructor{Limits{}};
+  CaptureView capture;
+  capture.depth_intrinsics = capture.color_intrinsics = out->intrinsics;
+  capture.registration.registered = true;
+  const synth::SynthFrame& frame = out->frames.back();
+  capture.depth_mm = frame.depth_mm.view();
+  if (c.use_background) capture.background_mm = out->background_mm.view();
+  const ColorView colors[1] = {frame.color.view()};
+  capture.colors = colors;
+  auto model = reconstructor.run(capture);
+  EXPECT_TRUE(model) << model.error().message;
+  if (!model) return {};
+  auto report = evaluate_mesh(*model->mesh, synth::ground_truth(*out));
+  EXPECT_TRUE(report) << report.error().message;
+  return {*model->stats, report ? *report : QualityReport{}};
+}
+
+class GeometryQuality : public ::testing::TestWithParam<Case> {};
+
+TEST_P(GeometryQuality, MeetsTheCurtainCompletenessAccuracyAndValidityTargets) {
+  const Case c = GetParam();
+  const GeometryRun r = reconstruct_and_evaluate(c);
+  const QualityReport& q = r.report;
+  std::printf("geometry %-34s residue %6.3f %%  hidden %6.2f %% RMS %6.2f mm  visible RMS %5.2f mm  holes %d/%d  "
+              "valid %s\n",
+              case_name(c).c_str(), q.curtain_residue * 100, q.hidden_completeness * 100, q.hidden_rms_mm,
+              q.visible_rms_mm, r.stats.holes_filled, r.stats.holes, q.validity.valid() ? "yes" : "no");
+  EXPECT_LE(q.curtain_residue, 0.001) << "curtain residue, share of the area";
+  EXPECT_GE(q.hidden_completeness, 0.95) << "hidden-surface completeness";
+  EXPECT_LE(q.hidden_rms_mm, 10.0) << "hidden-surface RMS";
+  EXPECT_LE(q.visible_rms_mm, 5.0) << "visible-surface RMS";
+  EXPECT_TRUE(q.validity.valid()) << "non-manifold edges " << q.validity.non_manifold_edges << ", vertices "
+                                  << q.validity.non_manifold_vertices << ", degenerate "
+                                  << q.validity.degenerate_faces << ", duplicate " << q.validity.duplicate_faces
+                                  << ", filled crossing the occluder " << q.validity.filled_faces_crossing_occluder;
+  if (c.scenario == synth::ScenarioId::NoOcclusion) EXPECT_EQ(r.stats.holes_filled, 0) << "no occlusion, no hole";
+}
+
+std::vector<Case> cases() {
+  std::vector<Case> out;
+  for (auto s : {synth::ScenarioId::ArmAcross, synth::ScenarioId::BothArms, synth::ScenarioId::HandsOnHips,
+                 synth::ScenarioId::NoOcclusion}) {
+    out.push_back({s, synth::BoothKind::Open, false});
+    out.push_back({s, synth::BoothKind::WallFloor, true});
+    out.push_back({s, synth::BoothKind::WallFloor, false});
+  }
+  return out;
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, GeometryQuality, ::testing::ValuesIn(cases()),
+                         [](const ::testing::TestParamInfo<Case>& info) {
+                           std::string s = case_name(info.param);
+                           for (char& ch : s)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return s;
+                         });
+
+TEST(GeometryQualitySeeds, TheMeshIsValidOn200RandomSeeds) {
+  int invalid = 0;
+  for (std::uint64_t seed = 1; seed <= 200; ++seed) {
+    const auto scenario = synth::all_scenarios()[seed % synth::all_scenarios().size()];
+    const GeometryRun r = reconstruct_and_evaluate({scenario, synth::BoothKind::Open, false}, seed);
+    if (!r.report.validity.valid()) ++invalid;
+  }
+  std::printf("geometry: %d of 200 random seeds gave an invalid mesh\n", invalid);
+  EXPECT_EQ(invalid, 0);
+}
+
+}  // namespace
+}  // namespace boothscan::core
