@@ -18,6 +18,7 @@
 #include "config/print.h"
 #include "core/recording.h"
 #include "daemon/background.h"
+#include "daemon/camera_setup.h"
 #include "daemon/control_protocol.h"
 #include "daemon/control_server.h"
 #include "daemon/frame_ring.h"
@@ -52,61 +53,6 @@ constexpr std::int64_t kAbandonAfterCancelUs = 5'000'000;  // a cancelled run() 
 std::string errno_text(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
 
 std::string backend_text(config::Backend b) { return std::string(config::backend_name(b)); }
-
-hal::DepthFormat depth_format(config::DepthPixelFormat f) {
-  switch (f) {
-    case config::DepthPixelFormat::Z16: return hal::DepthFormat::Z16;
-    case config::DepthPixelFormat::Y16: return hal::DepthFormat::Y16;
-    case config::DepthPixelFormat::Y16Be: return hal::DepthFormat::Y16Be;
-    case config::DepthPixelFormat::Y10BPack: return hal::DepthFormat::Y10BPack;
-    case config::DepthPixelFormat::Y14: return hal::DepthFormat::Y14Packed;
-    case config::DepthPixelFormat::Grey: return hal::DepthFormat::Grey;
-  }
-  return hal::DepthFormat::Z16;
-}
-
-hal::ColorPixelFormat color_format(config::ColorPixelFormat f) {
-  switch (f) {
-    case config::ColorPixelFormat::Yuyv: return hal::ColorPixelFormat::Yuyv;
-    case config::ColorPixelFormat::Mjpg: return hal::ColorPixelFormat::Mjpg;
-    case config::ColorPixelFormat::Rgb3: return hal::ColorPixelFormat::Rgb3;
-    case config::ColorPixelFormat::Bgr3: return hal::ColorPixelFormat::Bgr3;
-  }
-  return hal::ColorPixelFormat::Yuyv;
-}
-
-hal::V4L2DeviceParams device_params(const config::CameraConfig& c) {
-  hal::V4L2DeviceParams p;
-  p.device = c.device;
-  p.width = c.width;
-  p.height = c.height;
-  p.buffer_count = c.buffers;
-  p.stall_timeout_ms = c.timeout_ms;
-  p.fps = c.fps;
-  return p;
-}
-
-hal::CameraSetup camera_setup(const config::Config& config) {
-  hal::CameraSetup s;
-  const auto& d = config.camera.depth;
-  const auto& c = config.camera.color;
-  s.depth_backend = d.backend == config::Backend::Replay ? hal::DepthBackend::Replay : hal::DepthBackend::V4L2;
-  s.color_backend = c.backend == config::Backend::Replay      ? hal::ColorBackend::Replay
-                    : c.backend == config::Backend::Libcamera ? hal::ColorBackend::Libcamera
-                                                              : hal::ColorBackend::V4L2;
-  s.v4l2_depth.device = device_params(d);
-  s.v4l2_depth.format = depth_format(d.format);
-  s.v4l2_depth.scale = {d.scale_mm, d.offset_mm, d.grey_near_mm, d.grey_far_mm};
-  s.v4l2_color.device = device_params(c);
-  s.v4l2_color.format = color_format(c.format);
-  s.libcamera_color.camera_id = c.device;
-  s.libcamera_color.width = c.width;
-  s.libcamera_color.height = c.height;
-  s.libcamera_color.buffer_count = std::min(c.buffers, 16);
-  s.libcamera_color.stall_timeout_ms = c.timeout_ms;
-  s.replay = {config.replay.recording, config.replay.realtime, config.replay.loop};
-  return s;
-}
 
 // Intrinsics and registration of a scan: a replayed recording carries its
 // own (config's fx = 0 means "unset"); live cameras take config's.
@@ -348,25 +294,16 @@ core::Result<void> Daemon::Impl::bring_up() {
   }
 
   // button and LED
-  if (!config.trigger.gpio_chip.empty()) {
-    hal::GpioButtonParams bp;
-    bp.chip = config.trigger.gpio_chip;
-    bp.line = config.trigger.gpio_line.name.empty() ? std::to_string(config.trigger.gpio_line.offset)
-                                                    : config.trigger.gpio_line.name;
-    bp.debounce.debounce_ms = config.trigger.debounce_ms;
-    button = std::make_unique<hal::GpioButton>(bp);
+  if (auto bp = button_params(config)) {
+    button = std::make_unique<hal::GpioButton>(*bp);
     auto b = button->open();
     if (b) b = button->start();
     if (!b) return core::fail(b.error().code, "trigger: button: " + b.error().message);
     if (auto r = add_fd(button->fd()); !r) return r;
-    kTrigger.info("button on %s line %s", bp.chip.c_str(), bp.line.c_str());
+    kTrigger.info("button on %s line %s", bp->chip.c_str(), bp->line.c_str());
   }
-  if (!config.trigger.led_chip.empty()) {
-    hal::GpioLedParams lp;
-    lp.chip = config.trigger.led_chip;
-    lp.line = config.trigger.led_line.name.empty() ? std::to_string(config.trigger.led_line.offset)
-                                                   : config.trigger.led_line.name;
-    led = std::make_unique<hal::GpioLed>(lp);
+  if (auto lp = led_params(config)) {
+    led = std::make_unique<hal::GpioLed>(*lp);
     auto l = led->open();
     if (l) l = led->start();
     if (!l) return core::fail(l.error().code, "trigger: led: " + l.error().message);
@@ -380,9 +317,7 @@ core::Result<void> Daemon::Impl::bring_up() {
   rp.depth_height = setup.depth_intrinsics.height > 0 ? setup.depth_intrinsics.height : config.camera.depth.height;
   rp.color_width = setup.color_intrinsics.width > 0 ? setup.color_intrinsics.width : config.camera.color.width;
   rp.color_height = setup.color_intrinsics.height > 0 ? setup.color_intrinsics.height : config.camera.color.height;
-  hal::PairingParams pp;
-  pp.tolerance_us = std::int64_t{config.registration.pair_tolerance_ms} * 1000;
-  pp.capacity = 8;
+  const hal::PairingParams pp = pairing_params(config);
   rp.staging_frames = pp.capacity * 2 + 1;
   ring = std::make_unique<FrameRing>(rp);
   pairer = std::make_unique<hal::FramePairer>(pp);
