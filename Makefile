@@ -157,6 +157,12 @@ TEST_VM_GUEST := $(if $(VM_GUEST_SRC),$(BUILD)/tests/vm_guest_tests)
 ALL_LIBS := $(LIB_DAEMON) $(LIB_HAL) $(LIB_SYNTH) $(LIB_CONFIG) $(LIB_CORE)
 LINK_LIBS := $(DAEMON_LIBS) $(HAL_LIBS) $(CONFIG_LIBS) $(CORE_LIBS) -lpthread
 
+# ---------------------------------------------------------------- daemon/hal tests and bench
+# The VM guest runs the real boothscand and boothscan (from the host's tree,
+# shared over 9p); the daemon benchmark starts the real boothscand.
+test-vm: $(BIN_CLI) $(BIN_DAEMON)
+bench: $(BIN_CLI) $(BIN_DAEMON)
+
 .PHONY: all deps deps-arm64 test test-vm quality demo bench clean help install check-tests
 all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_QUALITY) $(TEST_SYSTEM) $(TEST_ORACLE) $(BENCHES) $(TEST_VM_GUEST)
 

@@ -10,16 +10,20 @@
 #include <linux/videodev2.h>
 #include <poll.h>
 #include <sys/ioctl.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <tuple>
 
 #include "hal/clock.h"
 
@@ -92,5 +96,82 @@ inline bool wait_readable(int fd, int timeout_ms) {
 
 // Sleeps for ms milliseconds.
 inline void sleep_ms(int ms) { ::usleep(static_cast<useconds_t>(ms) * 1000); }
+
+}  // namespace boothscan::vm_guest
+
+namespace boothscan::vm_guest {
+
+// The directory of the binaries built beside this test: <build>/bin (this
+// binary is <build>/tests/vm_guest_tests).
+inline std::filesystem::path bin_dir() {
+  return std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
+}
+
+// A fresh directory under $TMPDIR (the guest's /run/tmp), removed with everything in it.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& prefix) {
+    const char* base = std::getenv("TMPDIR");
+    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/boothscan-" + prefix + "-XXXXXX";
+    if (::mkdtemp(tmpl.data()) != nullptr) path_ = tmpl;
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    if (!path_.empty()) std::filesystem::remove_all(path_, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const std::filesystem::path& path() const noexcept { return path_; }  // empty if mkdtemp failed
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Runs a shell command line under `timeout`, stdout and stderr captured; the
+// exit code (-1 when killed) goes to *rc.
+inline std::string run_command(const std::string& command, int timeout_s, int* rc) {
+  std::string out;
+  FILE* p = ::popen(("timeout " + std::to_string(timeout_s) + " " + command + " 2>&1").c_str(), "r");
+  if (p == nullptr) {
+    *rc = -1;
+    return out;
+  }
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int status = ::pclose(p);
+  *rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
+
+// A boothscan configuration (TOML) for the two vivid instances: depth 'Y16 '
+// on vivid-000, colour YUYV on vivid-001, 640x480, with the stall timeout
+// software emulation needs. `extra` is appended (later tables win nothing:
+// TOML forbids repeating a table, so pass only tables not written here).
+inline std::string vivid_config(const std::string& depth_node, const std::string& color_node,
+                                const std::string& depth_format = "Y16", const std::string& extra = "") {
+  std::ostringstream c;
+  for (const auto& [table, node, format] : {std::tuple<const char*, std::string, std::string>{"depth", depth_node, depth_format},
+                                            {"color", color_node, "YUYV"}}) {
+    c << "[camera." << table << "]\nbackend = \"v4l2\"\ndevice = \"" << node << "\"\nformat = \"" << format
+      << "\"\nwidth = 640\nheight = 480\nfps = 30\ntimeout_ms = 15000\n"
+      << "[camera." << table << ".intrinsics]\nfx = 500.0\nfy = 500.0\ncx = 320.0\ncy = 240.0\n";
+  }
+  // vivid's instances run on their own timers; under emulation a frame period is long.
+  c << "[registration]\nregistered = true\npair_tolerance_ms = 1000\n" << extra;
+  return c.str();
+}
+
+// Writes `text` to `path` with mode 0600 (boothscand refuses a config others may write).
+inline bool write_private_file(const std::filesystem::path& path, const std::string& text) {
+  {
+    std::ofstream out(path);
+    out << text;
+    if (!out) return false;
+  }
+  std::error_code ec;
+  std::filesystem::permissions(path, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write, ec);
+  return !ec;
+}
 
 }  // namespace boothscan::vm_guest
