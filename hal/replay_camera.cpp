@@ -18,17 +18,17 @@ namespace boothscan::hal {
 ReplaySource::ReplaySource(ReplayParams params) : params_(std::move(params)) {}
 
 core::Result<void> ReplaySource::load() {
-  if (loaded_) {
-    if (load_failed_) return std::unexpected(load_error_);
-    return {};
-  }
-  loaded_ = true;
+  if (loaded_ && !lost_) return {};
+  if (lost_ && open_streams_ > 0)
+    return core::fail(core::Errc::Device, params_.dir.string() +
+                                              ": recording lost; waiting for its other stream to close before reading it again");
   auto rec = core::read_recording(params_.dir);
-  if (!rec) {
-    load_failed_ = true;
-    load_error_ = rec.error();
-    return std::unexpected(load_error_);
-  }
+  if (!rec) return std::unexpected(rec.error());
+  loaded_ = true;
+  lost_ = false;
+  depth_order_.clear();
+  color_order_.clear();
+  t_first_us_ = lap_us_ = 0;
   recording_ = std::move(*rec);
   const auto& frames = recording_.frames;
   std::vector<int> order(frames.size());
@@ -76,6 +76,8 @@ core::Result<void> ReplayStream::open() {
   if (!source_) return core::fail(core::Errc::InvalidInput, "replay: no recording source");
   name_ = source_->params().dir.string();
   if (auto r = source_->load(); !r) return r;
+  source_->stream_opened();
+  opened_ = true;
   if (order().empty())
     return core::fail(core::Errc::InvalidInput,
                       name_ + ": the recording has no " + (depth_ ? "depth" : "colour") + " frames to replay");
@@ -128,6 +130,14 @@ void ReplayStream::close() noexcept {
   stop();
   if (timer_fd_ >= 0) ::close(timer_fd_);
   timer_fd_ = -1;
+  if (opened_) source_->stream_closed();
+  opened_ = false;
+}
+
+void ReplayStream::lose(const core::Error& error) noexcept {
+  last_error_ = name_ + ": recording gone (" + error.message + ")";
+  source_->mark_lost();
+  stop();
 }
 
 std::int64_t ReplayStream::current_due_us() const noexcept { return source_->due_us(order()[pos_], lap_); }
@@ -197,6 +207,13 @@ FrameStatus replay_read(ReplayStream& stream, Frame& into, Image& image, int nee
   const std::uint32_t sequence = stream.sequence();
   const core::Result<void> loaded = load(stream.source().recording().frames[static_cast<std::size_t>(frame)].index);
   if (!loaded) {
+    // One access() on a failure only: a removed recording (or an unmounted
+    // disk) is a lost device, a single bad file is a bad frame.
+    const auto manifest = stream.source().params().dir / "recording.json";
+    if (::access(manifest.c_str(), F_OK) != 0) {
+      stream.lose(loaded.error());
+      return FrameStatus::NoDevice;
+    }
     const bool too_big = loaded.error().code == core::Errc::LimitExceeded;
     stream.advance(false, &loaded.error());
     return too_big ? FrameStatus::Unsupported : FrameStatus::BadFrame;

@@ -21,15 +21,20 @@
 // true and read() says Again.
 //
 // read(): Ok; Again (not due yet, or finished); BadFrame (an image failed to
-// load: the frame is skipped, last_error() names the file); Unsupported (not
-// started, or the slot is smaller than the recording's intrinsics). Loading
+// load: the frame is skipped, last_error() names the file); NoDevice (an image
+// failed to load and the recording's recording.json is gone too: the
+// recording was removed or its disk unmounted — reported once, then
+// Unsupported until close() and open(), as a lost V4L2 device); Unsupported
+// (not started, or the slot is smaller than the recording's intrinsics). Loading
 // decodes one PNG/JPEG per frame through core/image_io (libpng/libjpeg
 // allocate internally per file; our code allocates nothing per frame).
 // check_stall() is always Ok: a file does not stall.
 //
 // open() errors: those of core::read_recording (Io, InvalidInput naming
 // recording.json and the field), InvalidInput when the recording has no frame
-// for this stream.
+// for this stream, Device while the recording is lost and the other stream of
+// the same source is still open (the recording is read again only once both
+// are closed, so no stream plays from a half-replaced one).
 #pragma once
 
 #include <filesystem>
@@ -52,8 +57,18 @@ class ReplaySource {
  public:
   explicit ReplaySource(ReplayParams params);
 
-  // Reads recording.json once (later calls return the first result).
+  // Reads recording.json. A successful load is kept (later calls return at
+  // once) until mark_lost(); a failed one is retried by the next call.
+  // Errors: those of core::read_recording; Device when lost and a stream is open.
   core::Result<void> load();
+  // The recording vanished under a stream: the next load() with no stream
+  // open reads it again.
+  void mark_lost() noexcept { lost_ = true; }
+  // Streams between their open() and close(), counted by ReplayStream.
+  void stream_opened() noexcept { ++open_streams_; }
+  void stream_closed() noexcept {
+    if (open_streams_ > 0) --open_streams_;
+  }
   const core::Recording& recording() const noexcept { return recording_; }
   const ReplayParams& params() const noexcept { return params_; }
 
@@ -70,8 +85,8 @@ class ReplaySource {
  private:
   ReplayParams params_;
   bool loaded_ = false;
-  core::Error load_error_;
-  bool load_failed_ = false;
+  bool lost_ = false;
+  int open_streams_ = 0;
   core::Recording recording_;
   std::vector<int> depth_order_, color_order_;
   std::int64_t t_first_us_ = 0;
@@ -103,6 +118,9 @@ class ReplayStream {
   std::int64_t current_due_us() const noexcept;
   // After the frame was (or failed to be) loaded: advance and re-arm.
   void advance(bool ok, const core::Error* error) noexcept;
+  // The recording is gone: last_error() says so, the source is marked lost,
+  // the stream stops (read() then gives Unsupported until close()+open()).
+  void lose(const core::Error& error) noexcept;
   std::uint32_t sequence() const noexcept { return sequence_; }
   const ReplaySource& source() const noexcept { return *source_; }
 
@@ -115,6 +133,7 @@ class ReplayStream {
   int timer_fd_ = -1;
   bool started_ = false;
   bool finished_ = false;
+  bool opened_ = false;  // counted in the source's open_streams_
   std::size_t pos_ = 0;
   std::int64_t lap_ = 0;
   std::uint32_t sequence_ = 0;

@@ -228,3 +228,51 @@ TEST(CameraFactory, V4L2BackendsAreBuiltUnopened) {
 
 }  // namespace
 }  // namespace boothscan::hal
+
+namespace boothscan::hal {
+namespace {
+
+TEST(ReplayCamera, ARemovedRecordingIsNoDeviceOnceAndReopensWhenItIsBack) {
+  test::TempDir dir("replay");
+  const auto rec = dir / "rec";
+  const auto away = dir / "away";
+  write_recording(rec, 33'333);
+  auto source = std::make_shared<ReplaySource>(ReplayParams{.dir = rec, .realtime = false, .loop = true});
+  ReplayDepthCamera depth(source);
+  ReplayColorCamera color(source);
+  ASSERT_TRUE(depth.open().has_value());
+  ASSERT_TRUE(color.open().has_value());
+  ASSERT_TRUE(depth.start().has_value());
+  ASSERT_TRUE(color.start().has_value());
+  core::DepthFrame d = depth_slot();
+  core::ColorFrame c = color_slot();
+  ASSERT_EQ(depth.read(d), FrameStatus::Ok);
+
+  std::filesystem::rename(rec, away);
+  EXPECT_EQ(depth.read(d), FrameStatus::NoDevice);
+  EXPECT_NE(std::string(depth.last_error()).find("recording gone"), std::string::npos) << depth.last_error();
+  EXPECT_EQ(depth.read(d), FrameStatus::Unsupported) << "NoDevice is reported once";
+  depth.close();
+  // The colour stream still holds the old recording: no reload under it.
+  const auto early = depth.open();
+  ASSERT_FALSE(early.has_value());
+  EXPECT_EQ(early.error().code, core::Errc::Device) << early.error().message;
+  EXPECT_EQ(color.read(c), FrameStatus::NoDevice);
+  color.close();
+  // Both closed, the recording still gone: open() says what is missing.
+  const auto gone = depth.open();
+  ASSERT_FALSE(gone.has_value());
+  EXPECT_NE(gone.error().message.find("rec"), std::string::npos) << gone.error().message;
+
+  std::filesystem::rename(away, rec);
+  ASSERT_TRUE(depth.open().has_value());
+  ASSERT_TRUE(color.open().has_value());
+  ASSERT_TRUE(depth.start().has_value());
+  ASSERT_TRUE(color.start().has_value());
+  EXPECT_EQ(depth.read(d), FrameStatus::Ok);
+  EXPECT_EQ(d.depth_mm.at(0, 0), 1000) << "play starts over from the first frame";
+  EXPECT_EQ(color.read(c), FrameStatus::Ok);
+}
+
+}  // namespace
+}  // namespace boothscan::hal
