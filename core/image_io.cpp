@@ -366,8 +366,13 @@ Result<void> write_png(const fs::path& path, ImageView<const Pixel> image, int b
   const PngWriteJob job{reinterpret_cast<const std::byte*>(image.data), image.width, image.height, image.stride_bytes,
                         bit_depth, color_type};
   char message[kPngMessageBytes] = {};
-  if (!png_encode(file->stream(), job, message))
-    return fail(Errc::Io, path.string() + ": writing PNG failed (" + message + ")");
+  if (!png_encode(file->stream(), job, message)) {
+    // libpng says only "Write Error"; the stream's errno says why (ENOSPC on a full disk).
+    const int err = errno;
+    std::string why = message;
+    if (std::ferror(file->stream()) && err != 0) why += ": " + errno_text(err);
+    return fail(Errc::Io, path.string() + ": writing PNG failed (" + why + ")");
+  }
   return file->commit();
 }
 
