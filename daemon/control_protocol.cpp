@@ -252,6 +252,16 @@ std::string status_response(const StatusInfo& status) {
   out["scans"] = status.scans;
   out["uptime_s"] = status.uptime_s;
   out["version"] = status.version;
+  if (status.last_failure_scan.empty()) {
+    out["last_failure"] = nullptr;
+  } else {
+    ojson failure = ojson::object();
+    failure["scan"] = status.last_failure_scan;
+    failure["error"] = status.last_failure_error;
+    failure["message"] = status.last_failure_message;
+    failure["age_s"] = status.last_failure_age_s;
+    out["last_failure"] = std::move(failure);
+  }
   return dump_line(with_ok(std::move(out)));
 }
 

@@ -138,10 +138,16 @@ struct StatusInfo {
   long long scans = 0;     // complete scans stored
   double uptime_s = 0;
   std::string version;     // software version
+  // The newest failed scan since start-up (disk full, no person, ...); scan "" = null.
+  std::string last_failure_scan;
+  std::string last_failure_error;    // protocol error code, e.g. "io", "scan_failed"
+  std::string last_failure_message;  // what failed and where
+  double last_failure_age_s = 0;     // seconds since it failed
 };
 
 // {"ok":true,"state":S,"busy":B,"detail":D,"background":{"set":B,"age_s":X},
-//  "last_scan":ID|null,"scans":N,"uptime_s":X,"version":V}
+//  "last_scan":ID|null,"scans":N,"uptime_s":X,"version":V,
+//  "last_failure":{"scan":ID,"error":CODE,"message":M,"age_s":X}|null}
 std::string status_response(const StatusInfo& status);
 
 // {"ok":true,"scans":[{"id":..,"path":..,"time":..},...]}  (timings omitted in the list)

@@ -146,6 +146,10 @@ struct Daemon::Impl final : ControlHandler {
   // Stored scans (cached: status must not scan the directory).
   long long scans = 0;
   std::string last_scan;
+  struct Failure {
+    std::string scan, error, message;
+    std::int64_t at_us = 0;
+  } last_failure;
   std::vector<HookProcess> hooks;
 
   // Stopping.
@@ -724,6 +728,9 @@ void Daemon::Impl::on_worker() {
   } else {
     if (outcome->cancelled) kWorker.notice("%s", outcome->error.message.c_str());
     else kWorker.err("scan %s failed: %s", outcome->id.c_str(), outcome->error.message.c_str());
+    if (!outcome->cancelled)
+      last_failure = {outcome->id, std::string(error_code_name(error_code_for(outcome->error.code))),
+                      outcome->error.message, hal::monotonic_now_us()};
     if (waiter) reply = error_response(error_code_for(outcome->error.code), outcome->error.message);
   }
   if (waiter && reply) control->reply(waiter, *reply);
@@ -899,6 +906,10 @@ std::string Daemon::Impl::status_json() const {
   s.scans = scans;
   s.uptime_s = static_cast<double>(hal::monotonic_now_us() - started_us) / 1e6;
   s.version = BOOTHSCAN_VERSION;
+  s.last_failure_scan = last_failure.scan;
+  s.last_failure_error = last_failure.error;
+  s.last_failure_message = last_failure.message;
+  s.last_failure_age_s = static_cast<double>(hal::monotonic_now_us() - last_failure.at_us) / 1e6;
   return status_response(s);
 }
 

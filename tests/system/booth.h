@@ -99,6 +99,9 @@ class Booth {
         {"daemon.reopen_interval_ms", "500"},
     };
     for (auto& [k, v] : extra) keys[k] = v;
+    // A test may move the scans elsewhere (e.g. onto a tiny filesystem).
+    const std::string& scans = keys["storage.scans_dir"];
+    scans_ = scans.size() >= 2 && scans.front() == '"' ? scans.substr(1, scans.size() - 2) : scans;
     write_config(keys);
   }
   ~Booth() {
@@ -111,7 +114,7 @@ class Booth {
 
   const fs::path& dir() const { return dir_.path(); }
   const fs::path& socket() const { return socket_; }
-  fs::path scans() const { return dir_ / "scans"; }
+  const fs::path& scans() const { return scans_; }
   fs::path config_path() const { return dir_ / "boothscan.toml"; }
   fs::path log_path() const { return dir_ / "boothscand.log"; }
   std::string log() const { return read_file(log_path()); }
@@ -275,6 +278,7 @@ class Booth {
  private:
   boothscan::test::TempDir dir_;
   fs::path socket_;
+  fs::path scans_;
   fs::path notify_path_;
   int notify_fd_ = -1;
   std::vector<std::string> notes_;

@@ -62,6 +62,8 @@ if [ -f /run/vm-out/args ]; then
   mapfile -t args < /run/vm-out/args
 fi
 cd /run/tmp || finish setup-failed
+# run.sh's snapshot of build/bin (boothscand, boothscan) for the daemon tests.
+[ -d /run/vm-out/bin ] && export BOOTHSCAN_BIN_DIR=/run/vm-out/bin
 # libcamera logs every pipeline step at INFO; keep warnings and errors.
 export LIBCAMERA_LOG_LEVELS='*:WARN'
 # run.sh's VM_GUEST_ENV, one NAME=VALUE a line (e.g. LIBCAMERA_LOG_LEVELS=*:DEBUG).

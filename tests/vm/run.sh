@@ -81,6 +81,12 @@ mkdir -p "$out"
 : > "$out/args"
 [ "$#" -eq 0 ] || printf '%s\n' "$@" > "$out/args"
 printf '%s\n' ${VM_GUEST_ENV:-} > "$out/env"
+# The guest tests run the real boothscand and boothscan: a copy taken now, so
+# a rebuild on the host while the guest runs cannot swap them mid-test.
+mkdir -p "$out/bin"
+for b in boothscand boothscan; do
+  [ -x "$REPO_ROOT/build/bin/$b" ] && cp "$REPO_ROOT/build/bin/$b" "$out/bin/"
+done
 
 # qemu_cmd ACCEL: the guest's command line. 2 GiB: libcamera and the test
 # binary run from the host's root, whose page cache lives in guest memory.

@@ -101,9 +101,11 @@ inline void sleep_ms(int ms) { ::usleep(static_cast<useconds_t>(ms) * 1000); }
 
 namespace boothscan::vm_guest {
 
-// The directory of the binaries built beside this test: <build>/bin (this
+// Where boothscand and boothscan are: $BOOTHSCAN_BIN_DIR (tests/vm/run.sh's
+// snapshot of them), else the build beside this test: <build>/bin (this
 // binary is <build>/tests/vm_guest_tests).
 inline std::filesystem::path bin_dir() {
+  if (const char* dir = std::getenv("BOOTHSCAN_BIN_DIR"); dir && *dir) return dir;
   return std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
 }
 

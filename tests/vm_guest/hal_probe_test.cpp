@@ -34,7 +34,6 @@ Probe probe(const std::string& depth_format, int frames) {
 
 TEST(HalProbeVivid, ListsTheDriverItsFormatsAndStreamsFramesOfBothCameras) {
   const Probe p = probe("Y16", 5);
-  std::cout << p.output;
   ASSERT_EQ(p.rc, 0) << p.output;
   EXPECT_NE(p.output.find("driver vivid"), std::string::npos) << p.output;
   EXPECT_NE(p.output.find("bus platform:vivid-000"), std::string::npos) << p.output;
