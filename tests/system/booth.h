@@ -110,6 +110,7 @@ class Booth {
       ::waitpid(pid_, nullptr, 0);
     }
     if (notify_fd_ >= 0) ::close(notify_fd_);
+    if (listen_fd_ >= 0) ::close(listen_fd_);
   }
 
   const fs::path& dir() const { return dir_.path(); }
@@ -134,6 +135,17 @@ class Booth {
     }
     out.close();
     fs::permissions(config_path(), fs::perms::owner_read | fs::perms::owner_write);
+  }
+
+  // A listening socket at control.socket, passed to the next start() as
+  // systemd's socket activation passes one (LISTEN_FDS=1, fd 3).
+  void pass_listen_socket() {
+    listen_fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::strncpy(a.sun_path, socket_.c_str(), sizeof a.sun_path - 1);
+    EXPECT_EQ(::bind(listen_fd_, reinterpret_cast<sockaddr*>(&a), sizeof a), 0) << std::strerror(errno);
+    EXPECT_EQ(::listen(listen_fd_, 16), 0) << std::strerror(errno);
   }
 
   // A NOTIFY_SOCKET for the next start().
@@ -174,6 +186,12 @@ class Booth {
       else ::unsetenv("NOTIFY_SOCKET");
       ::unsetenv("LISTEN_FDS");
       ::unsetenv("LISTEN_PID");
+      if (listen_fd_ >= 0) {  // socket activation: the listening socket as fd 3 (SD_LISTEN_FDS_START)
+        if (listen_fd_ != 3) ::dup2(listen_fd_, 3);
+        ::fcntl(3, F_SETFD, 0);
+        ::setenv("LISTEN_FDS", "1", 1);
+        ::setenv("LISTEN_PID", std::to_string(::getpid()).c_str(), 1);
+      }
       if (watchdog_usec > 0) {
         ::setenv("WATCHDOG_USEC", std::to_string(watchdog_usec).c_str(), 1);
         ::setenv("WATCHDOG_PID", std::to_string(::getpid()).c_str(), 1);
@@ -281,6 +299,7 @@ class Booth {
   fs::path scans_;
   fs::path notify_path_;
   int notify_fd_ = -1;
+  int listen_fd_ = -1;
   std::vector<std::string> notes_;
   pid_t pid_ = -1;
 };

@@ -146,6 +146,16 @@ TEST(Control, AnIdleClientIsToldAndClosed) {
   EXPECT_EQ(b.stop(), 0);
 }
 
+TEST(Control, ASocketPassedBySystemdIsServed) {
+  Booth b;
+  b.pass_listen_socket();
+  ASSERT_NO_FATAL_FAILURE(b.start_ready());
+  EXPECT_NE(b.log().find("the socket passed by systemd"), std::string::npos) << b.log();
+  Conn c(b.socket());
+  EXPECT_TRUE(c.ask(R"({"cmd":"status"})").value("ok", false)) << b.log();
+  EXPECT_EQ(b.stop(), 0);
+}
+
 TEST(Cli, ListGetAndTarOfARealScan) {
   Booth b;
   ASSERT_NO_FATAL_FAILURE(b.start_ready());
