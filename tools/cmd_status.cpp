@@ -60,6 +60,10 @@ int run_status(std::span<char*> args) {
   const auto last = r.value("last_scan", nlohmann::json());
   std::printf("last scan:   %s\n", last.is_string() ? last.get<std::string>().c_str() : "none");
   std::printf("scans:       %lld\n", r.value("scans", 0LL));
+  const auto failure = r.value("last_failure", nlohmann::json());
+  if (failure.is_object())
+    std::printf("last failure: scan %s, %s ago: %s\n", failure.value("scan", "?").c_str(),
+                age_text(failure.value("age_s", 0.0)).c_str(), failure.value("message", "").c_str());
   if (r.contains("uptime_s") && r["uptime_s"].is_number())
     std::printf("uptime:      %s\n", age_text(r["uptime_s"].get<double>()).c_str());
   if (r.contains("version") && r["version"].is_string())
