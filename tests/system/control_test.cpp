@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <regex>
 
 #include "tests/system/booth.h"
 
@@ -186,6 +187,22 @@ TEST(Cli, ListGetAndTarOfARealScan) {
   EXPECT_EQ(b.stop(), 0);
   r = run_command(cli + "status" + sock);
   EXPECT_EQ(r.rc, 4) << "daemon stopped: unreachable: " << r.output;
+}
+
+TEST(Logging, EveryLineHasAPriorityAndAModulePrefixAndNoColour) {
+  Booth b;
+  ASSERT_NO_FATAL_FAILURE(b.start_ready());
+  ASSERT_TRUE(capture_wait(b).value("ok", false)) << b.log();
+  ASSERT_TRUE(b.request(R"({"cmd":"fly"})").is_object());
+  EXPECT_EQ(b.stop(), 0);
+  const std::regex line_re("<[0-7]>[a-z][a-z0-9_-]*: .+");
+  std::istringstream in(b.log());
+  int lines = 0;
+  for (std::string line; std::getline(in, line); ++lines) {
+    EXPECT_TRUE(std::regex_match(line, line_re)) << "not '<priority>module: text': " << line;
+    EXPECT_EQ(line.find('\x1b'), std::string::npos) << "colour escape in a log that is not a tty: " << line;
+  }
+  EXPECT_GT(lines, 5) << b.log();
 }
 
 // Where the post-scan hook of the trigger test copies the scan.
