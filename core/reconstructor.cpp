@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/image_io.h"
 #include "core/lift.h"
 #include "core/triangulate.h"
 
@@ -72,11 +73,12 @@ struct Reconstructor::Impl {
   std::vector<LiftTriangle> triangles;
   Mesh mesh;
 
-  // Texturing of the last run (material 0: the capture frame).
-  std::vector<ObjMaterial> materials;
-  std::vector<std::uint8_t> face_material;
-  std::vector<FaceUv> face_uv;
-  ColorImage blank;  // texture when a capture has no colour frame
+  // Stages 11-12 and the preview.
+  Tracker tracker;
+  Texturer texturer;
+  PreviewRenderer previewer;
+  std::vector<std::uint8_t> hole_occluder;  // per hole (index hole-1), from the bridge loops
+  std::vector<int> frame_faces;             // per colour frame: faces of one region it textures
 
   ReconstructStats stats;
   bool have_model = false;
@@ -104,25 +106,21 @@ struct Reconstructor::Impl {
         constraints(static_cast<std::size_t>(l.max_contour_points)),
         lift_points(points.size()),
         triangles(static_cast<std::size_t>(l.max_triangles)),
-        materials(1),
-        blank(1, 1) {
+        tracker(l),
+        texturer(l),
+        previewer(p.preview),
+        hole_occluder(static_cast<std::size_t>(std::max(1, l.max_holes)), 0),
+        frame_faces(static_cast<std::size_t>(std::max(1, l.max_frames)), 0) {
     reserve_mesh(mesh, l);
-    const std::size_t faces = mesh_capacity(l).faces;
-    face_material.assign(faces, 0);
-    face_uv.resize(faces);
-    blank.at(0, 0) = Bgr8{128, 128, 128};
-    materials[0].texture_file = "texture_0.png";
   }
 
   Result<void> check_input(const CaptureView& capture) const;
   Result<ScanModel> run(const CaptureView& capture);
   Result<void> mesh_from_depth(const CaptureView& capture);
   void fill_holes(const Intrinsics& k);
-  void texture_from_capture(const CaptureView& capture);
-  MeshTexturing texturing() const {
-    return {std::span<const ObjMaterial>(materials), std::span<const std::uint8_t>(face_material),
-            std::span<const FaceUv>(face_uv)};
-  }
+  Result<void> recover_texture(const CaptureView& capture);
+  void report_regions(const TrackStats& track, const TextureStats& texture);
+  MeshTexturing texturing() const { return texturer.texturing(); }
 };
 
 Result<void> Reconstructor::Impl::check_input(const CaptureView& capture) const {
@@ -149,6 +147,9 @@ Result<void> Reconstructor::Impl::check_input(const CaptureView& capture) const 
     return fail(Errc::InvalidInput, "capture: background depth is " +
                                         size_text(capture.background_mm.width, capture.background_mm.height) +
                                         ", the capture " + size_text(depth.width, depth.height));
+  if (!capture.registration.registered && !capture.color_intrinsics.valid())
+    return fail(Errc::InvalidInput, "capture: colour is not registered to depth and the colour intrinsics are "
+                                    "invalid (fx, fy must be positive and finite, the size positive)");
   if (static_cast<int>(capture.colors.size()) > limits.max_frames)
     return fail(Errc::LimitExceeded, "capture: " + std::to_string(capture.colors.size()) +
                                          " colour frames exceed core.limits.max_frames = " +
@@ -307,48 +308,95 @@ void Reconstructor::Impl::fill_holes(const Intrinsics& k) {
   }
 }
 
-void Reconstructor::Impl::texture_from_capture(const CaptureView& capture) {
-  // Every face takes UVs in the capture frame; texture recovery (stage 11-12)
-  // replaces those of faces the capture frame does not see.
-  ColorView image = blank.view();
-  Intrinsics ck{1, 1, 0, 0, 1, 1};
-  bool registered = true;
-  if (!capture.colors.empty() && !capture.colors[capture.capture_index].empty()) {
-    image = capture.colors[capture.capture_index];
-    ck = capture.color_intrinsics.valid() ? capture.color_intrinsics : capture.depth_intrinsics;
-    registered = capture.registration.registered;
-  }
-  materials[0].texture = image;
-  const Intrinsics& dk = capture.depth_intrinsics;
-  const auto& R = capture.registration.rotation;
-  const auto& tr = capture.registration.translation_m;
-  for (auto f : mesh.faces()) {
-    face_material[f.idx()] = 0;
-    int corner = 0;
-    for (auto v : mesh.fv_range(f)) {
-      const auto& p = mesh.point(v);
-      float u = 0, w = 0;
-      if (image.width == 1 && image.height == 1) {
-        u = w = 0;
-      } else if (registered) {
-        // Same pixel grid: project with the depth intrinsics, scaled if the
-        // colour image has another resolution.
-        const double sx = static_cast<double>(image.width) / dk.width, sy = static_cast<double>(image.height) / dk.height;
-        u = static_cast<float>((p[0] * dk.fx / p[2] + dk.cx) * sx);
-        w = static_cast<float>((p[1] * dk.fy / p[2] + dk.cy) * sy);
-      } else {
-        const double x = R[0] * p[0] + R[1] * p[1] + R[2] * p[2] + tr[0];
-        const double y = R[3] * p[0] + R[4] * p[1] + R[5] * p[2] + tr[1];
-        const double z = R[6] * p[0] + R[7] * p[1] + R[8] * p[2] + tr[2];
-        u = static_cast<float>(x * ck.fx / z + ck.cx);
-        w = static_cast<float>(y * ck.fy / z + ck.cy);
-      }
-      OpenMesh::Vec2f uv = pixel_to_uv(u, w, image.width, image.height);
-      uv[0] = std::clamp(uv[0], 0.f, 1.f);
-      uv[1] = std::clamp(uv[1], 0.f, 1.f);
-      face_uv[f.idx()].uv[corner++] = uv;
+Result<void> Reconstructor::Impl::recover_texture(const CaptureView& capture) {
+  FrameSequence frames;
+  frames.depth_intrinsics = capture.depth_intrinsics;
+  frames.color_intrinsics = capture.color_intrinsics;
+  frames.registration = capture.registration;
+  frames.colors = capture.colors;
+  frames.depths = capture.depths;
+  frames.capture_index = capture.capture_index;
+  const int c = capture.capture_index;
+  if (capture.registration.registered && c >= 0 && static_cast<std::size_t>(c) < capture.colors.size()) {
+    // Registered colour at another resolution than depth: the same optical
+    // axis, scaled pixels — an identity extrinsic with scaled intrinsics.
+    const ColorView& cc = capture.colors[static_cast<std::size_t>(c)];
+    const Intrinsics& dk = capture.depth_intrinsics;
+    if (!cc.empty() && (cc.width != dk.width || cc.height != dk.height)) {
+      const double sx = static_cast<double>(cc.width) / dk.width, sy = static_cast<double>(cc.height) / dk.height;
+      frames.color_intrinsics = Intrinsics{dk.fx * sx, dk.fy * sy, (dk.cx + 0.5) * sx - 0.5, (dk.cy + 0.5) * sy - 0.5,
+                                           cc.width, cc.height, {}};
+      frames.registration = Registration{};
+      frames.registration.registered = false;
     }
   }
+  // Hole k was filled from bridge loop k-1, which knows its occluder.
+  const auto loops = bridge.loops();
+  const std::size_t n_loops = std::min(loops.size(), hole_occluder.size());
+  for (std::size_t i = 0; i < n_loops; ++i) hole_occluder[i] = loops[i].occluder;
+  frames.hole_occluder = std::span<const std::uint8_t>(hole_occluder.data(), n_loops);
+
+  Clock::time_point t = Clock::now();
+  auto tracked = tracker.run(mesh, frames, params.track);
+  if (!tracked) return std::unexpected(tracked.error());
+  stats.timings[Stage::Track] = ms_since(t);
+  t = Clock::now();
+  auto textured = texturer.run(mesh, frames, tracker, params.texture);
+  if (!textured) return std::unexpected(textured.error());
+  stats.timings[Stage::Texture] = ms_since(t);
+  report_regions(*tracked, *textured);
+  return {};
+}
+
+void Reconstructor::Impl::report_regions(const TrackStats& track, const TextureStats& texture) {
+  TextureRecoveryStats& out = stats.texture;
+  out.rule_used = track.rule_used;
+  out.warnings = track.warnings;
+  out.colour_frames = track.frames;
+  out.frames_tracked = track.frames_tracked;
+  out.materials = texture.materials;
+  out.recovered_faces = texture.recovered_faces;
+  out.unseen_faces = texture.unseen_faces;
+  const auto holes = tracker.holes();
+  const auto face_frame = tracker.face_frame();
+  out.regions = 0;
+  for (const HoleTrack& h : holes) {
+    if (h.faces == 0) continue;
+    const int slot = out.regions++;
+    if (slot >= kMaxReportedRegions) continue;
+    OcclusionRegion& r = out.region[static_cast<std::size_t>(slot)];
+    r = OcclusionRegion{};
+    r.region = h.hole;
+    r.occluder = h.occluder;
+    r.faces = h.faces;
+    r.faces_unseen = h.faces_unseen;
+    r.faces_recovered = h.faces - h.faces_unseen;
+    r.onset_frame = h.onset_frame;
+    r.method = track.rule_used;
+    r.sway_px = h.sway_px;
+    std::fill(frame_faces.begin(), frame_faces.end(), 0);
+    for (auto fh : mesh.faces()) {
+      const auto fi = static_cast<std::size_t>(fh.idx());
+      if (mesh.data(fh).hole != h.hole || fi >= face_frame.size()) continue;
+      const int k = face_frame[fi];
+      if (k >= 0 && static_cast<std::size_t>(k) < frame_faces.size()) ++frame_faces[static_cast<std::size_t>(k)];
+    }
+    int best = -1;
+    for (std::size_t k = 0; k < frame_faces.size(); ++k) {
+      if (frame_faces[k] == 0) continue;
+      ++r.frames_used;
+      if (best < 0 || frame_faces[k] >= frame_faces[static_cast<std::size_t>(best)]) best = static_cast<int>(k);
+    }
+    r.source_frame = h.source_frame >= 0 ? h.source_frame : best;
+  }
+  // Why nothing was recovered, in the order a reader would look for it.
+  out.recovered = out.recovered_faces > 0;
+  if (out.recovered) out.note = "";
+  else if (track.warnings & kTrackNoCaptureColor) out.note = track_warning_text(kTrackNoCaptureColor);
+  else if (out.regions == 0) out.note = "no hidden region: nothing to recover";
+  else if (track.warnings & kTrackSingleFrame) out.note = track_warning_text(kTrackSingleFrame);
+  else if (track.warnings & kTrackFeaturesLost) out.note = track_warning_text(kTrackFeaturesLost);
+  else out.note = track_warning_text(kTrackNoSource);
 }
 
 Result<ScanModel> Reconstructor::Impl::run(const CaptureView& capture) {
@@ -357,9 +405,7 @@ Result<ScanModel> Reconstructor::Impl::run(const CaptureView& capture) {
   if (auto ok = check_input(capture); !ok) return std::unexpected(ok.error());
   try {
     if (auto built = mesh_from_depth(capture); !built) return std::unexpected(built.error());
-    const Clock::time_point t = Clock::now();
-    texture_from_capture(capture);
-    stats.timings[Stage::Texture] = ms_since(t);
+    if (auto textured = recover_texture(capture); !textured) return std::unexpected(textured.error());
   } catch (const std::exception& e) {
     // OpenCV, Eigen and OpenMesh report some failures by throwing; none may
     // leave core/.
@@ -373,6 +419,8 @@ Result<ScanModel> Reconstructor::Impl::run(const CaptureView& capture) {
   model.mesh = &mesh;
   model.texturing = texturing();
   model.stats = &stats;
+  model.occlusion = std::span<const OcclusionRegion>(stats.texture.region.data(),
+                                                     static_cast<std::size_t>(stats.texture.reported_regions()));
   return model;
 }
 
@@ -390,6 +438,14 @@ Result<ObjWriteStats> Reconstructor::write(const std::filesystem::path& dir) {
   if (!impl_->have_model) return fail(Errc::InvalidInput, "write: no successful run to write");
   const Clock::time_point t = Clock::now();
   auto written = write_obj_model(dir, impl_->mesh, impl_->texturing());
+  impl_->stats.timings[Stage::Write] = ms_since(t);
+  if (!written || !impl_->params.write_preview) return written;
+  const Clock::time_point tp = Clock::now();
+  auto rendered = impl_->previewer.render(impl_->mesh, impl_->texturing());
+  if (!rendered) return std::unexpected(rendered.error());
+  impl_->stats.preview_ms = ms_since(tp);
+  if (auto png = write_png_color(dir / "preview.png", impl_->previewer.image()); !png)
+    return std::unexpected(png.error());
   impl_->stats.timings[Stage::Write] = ms_since(t);
   return written;
 }

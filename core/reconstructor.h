@@ -10,6 +10,8 @@
 // returned as Errors; nothing throws.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <filesystem>
 #include <memory>
 #include <span>
@@ -25,11 +27,14 @@
 #include "core/limits.h"
 #include "core/mesh.h"
 #include "core/obj_writer.h"
+#include "core/preview.h"
 #include "core/repair.h"
 #include "core/segment.h"
 #include "core/silhouette.h"
 #include "core/smooth.h"
 #include "core/stage.h"
+#include "core/texture.h"
+#include "core/track.h"
 
 namespace boothscan::core {
 
@@ -45,6 +50,47 @@ struct ReconstructParams {
   RepairParams repair;
   SmoothParams smooth;
   bool fill_holes = true;  // false: leave the holes open (for measurement)
+  // Stages 11-12 (texture recovery) and the kiosk preview. The preview
+  // parameters are those given at construction (its image is allocated
+  // then); set_params() does not change them.
+  TrackParams track;
+  TextureParams texture;
+  PreviewParams preview;
+  bool write_preview = true;  // write() also writes preview.png
+};
+
+// Texture recovery of one hidden region (a filled hole: faces with
+// `hole` == region), as scan.json reports it.
+struct OcclusionRegion {
+  int region = 0;           // hole id, 1..
+  int occluder = 0;         // occluder id in front of it (0 = unknown)
+  int faces = 0;
+  int faces_recovered = 0;  // textured from an earlier colour frame
+  int faces_unseen = 0;     // seen by no frame: coloured from the visible body around
+  int source_frame = -1;    // colour frame giving most of its recovered faces (-1 = none)
+  int frames_used = 0;      // distinct source frames of its faces (Visibility may use several)
+  int onset_frame = -1;     // first frame whose scouting point is on the body (-1 = not found)
+  SourceRule method = SourceRule::Scout;  // the rule that chose the source frames
+  float sway_px = 0;        // body motion compensated at the region's centre, source -> capture
+};
+
+inline constexpr int kMaxReportedRegions = 16;
+
+struct TextureRecoveryStats {
+  // False when nothing could be recovered (one colour frame only, no colour
+  // for the capture frame, no hidden region): `note` says why.
+  bool recovered = false;
+  const char* note = "";           // static text; "" when recovered
+  SourceRule rule_used = SourceRule::Scout;
+  std::uint32_t warnings = 0;      // TrackWarning bits
+  int colour_frames = 0;           // usable colour frames
+  int frames_tracked = 0;
+  int materials = 0;               // written textures (texture_0 .. texture_{materials-1})
+  int recovered_faces = 0;
+  int unseen_faces = 0;
+  int regions = 0;                 // hidden regions (all, even beyond kMaxReportedRegions)
+  std::array<OcclusionRegion, kMaxReportedRegions> region{};  // the first min(regions, kMax)
+  int reported_regions() const noexcept { return std::min(regions, kMaxReportedRegions); }
 };
 
 // One capture, as views onto caller-owned memory that must stay valid during
@@ -78,6 +124,8 @@ struct ReconstructStats {
   int repair_triangles = 0;
   int vertices = 0;           // of the final mesh
   int faces = 0;
+  TextureRecoveryStats texture;  // stages 11-12
+  double preview_ms = 0;         // rendering preview.png in write()
 };
 
 // The result of a run(); views into the Reconstructor's memory, valid until
@@ -86,6 +134,8 @@ struct ScanModel {
   const Mesh* mesh = nullptr;
   MeshTexturing texturing;
   const ReconstructStats* stats = nullptr;
+  // Per hidden region: its source frame, onset and method (stats->texture).
+  std::span<const OcclusionRegion> occlusion;
 };
 
 class Reconstructor {
@@ -103,11 +153,15 @@ class Reconstructor {
 
   // Stages 1-12. Errors: InvalidInput (empty depth, invalid intrinsics, sizes
   // disagreeing with the intrinsics, no person found), LimitExceeded (naming
-  // the core.limits.* key), Solver, Internal.
+  // the core.limits.* key), Solver, Internal. Poor colour input (one frame,
+  // missing or odd-sized frames, lost tracking) is no error: the model is
+  // still textured and stats->texture says what was not recovered.
   Result<ScanModel> run(const CaptureView& capture);
 
-  // Stage 13 for the last successful run(): writes model.obj, model.mtl and
-  // the textures into `dir` (which must exist), each file atomically.
+  // Stage 13 for the last successful run(): writes model.obj, model.mtl, the
+  // textures actually used (texture_0.png = capture frame, texture_1.png ...
+  // = source frames) and, unless params.write_preview is false, preview.png
+  // into `dir` (which must exist), each file atomically.
   Result<ObjWriteStats> write(const std::filesystem::path& dir);
 
  private:

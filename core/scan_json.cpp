@@ -1,5 +1,6 @@
 #include "core/scan_json.h"
 
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <nlohmann/json.hpp>
@@ -38,6 +39,44 @@ nlohmann::ordered_json stream_json(const CameraStreamInfo& s) {
   return j;
 }
 
+nlohmann::ordered_json occlusion_json(const TextureRecoveryStats& tex) {
+  nlohmann::ordered_json o;
+  o["recovered"] = tex.recovered;
+  if (!tex.recovered) o["note"] = tex.note;
+  o["rule"] = source_rule_name(tex.rule_used);
+  o["colour_frames"] = tex.colour_frames;
+  o["textures"] = tex.materials;
+  nlohmann::ordered_json regions = nlohmann::ordered_json::array(), unseen = nlohmann::ordered_json::array();
+  for (int i = 0; i < tex.reported_regions(); ++i) {
+    const OcclusionRegion& r = tex.region[static_cast<std::size_t>(i)];
+    nlohmann::ordered_json e;
+    e["region"] = r.region;
+    e["occluder"] = r.occluder;
+    if (r.source_frame >= 0) e["source_frame"] = r.source_frame;
+    else e["source_frame"] = nullptr;
+    if (r.onset_frame >= 0) e["onset_frame"] = r.onset_frame;
+    else e["onset_frame"] = nullptr;
+    e["method"] = source_rule_name(r.method);
+    e["frames_used"] = r.frames_used;
+    e["faces"] = r.faces;
+    e["faces_recovered"] = r.faces_recovered;
+    e["faces_unseen"] = r.faces_unseen;
+    e["sway_px"] = std::round(r.sway_px * 100.f) / 100.f;
+    regions.push_back(std::move(e));
+    if (r.faces_unseen > 0) unseen.push_back(r.region);
+  }
+  o["regions"] = std::move(regions);
+  if (tex.regions > tex.reported_regions()) o["regions_not_listed"] = tex.regions - tex.reported_regions();
+  // Regions (some of) whose surface no colour frame showed: coloured from the
+  // visible body around them, never from the occluder.
+  o["unseen_regions"] = std::move(unseen);
+  nlohmann::ordered_json warnings = nlohmann::ordered_json::array();
+  for (std::uint32_t bit = 1; bit != 0 && bit <= tex.warnings; bit <<= 1)
+    if (tex.warnings & bit) warnings.push_back(track_warning_text(static_cast<TrackWarning>(bit)));
+  o["warnings"] = std::move(warnings);
+  return o;
+}
+
 }  // namespace
 
 std::string scan_json_text(const ScanMeta& meta) {
@@ -68,13 +107,21 @@ std::string scan_json_text(const ScanMeta& meta) {
   counts["occluders"] = s.occluders;
   counts["samples"] = s.samples;
   counts["triangles"] = s.triangles;
-  if (meta.occlusion_frame >= 0)
-    counts["occlusion_frame"] = meta.occlusion_frame;
+  const TextureRecoveryStats& tex = s.texture;
+  // The caller's frame, else the source frame of the first recovered region.
+  int occlusion_frame = meta.occlusion_frame;
+  for (int i = 0; occlusion_frame < 0 && i < tex.reported_regions(); ++i)
+    occlusion_frame = tex.region[static_cast<std::size_t>(i)].faces_recovered > 0
+                          ? tex.region[static_cast<std::size_t>(i)].source_frame
+                          : -1;
+  if (occlusion_frame >= 0)
+    counts["occlusion_frame"] = occlusion_frame;
   else
     counts["occlusion_frame"] = nullptr;
   counts["people_found"] = s.people_found;
   j["counts"] = std::move(counts);
   j["floor_removed"] = s.floor_removed;
+  j["occlusion"] = occlusion_json(tex);
   if (s.people_found > 1)
     j["note"] = std::to_string(s.people_found) + " people in view; the largest was modelled";
   return j.dump(2) + "\n";

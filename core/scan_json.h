@@ -8,11 +8,20 @@
 //    "camera": {"depth": {"backend","device","width","height"}, "color": {...}},
 //    "timings_ms": {"filter": 1.2, "segment": ..., ..., "write": ..., "total": ...},
 //    "counts": {"vertices","faces","curtain_edges","holes","holes_filled",
-//               "holes_too_long","occluders","samples","triangles","occlusion_frame"}}
+//               "holes_too_long","occluders","samples","triangles","occlusion_frame"},
+//    "occlusion": {"recovered": bool, "note": "<why not>" (only when not recovered),
+//                  "rule": "visibility", "colour_frames": 30, "textures": 2,
+//                  "regions": [{"region": 1, "occluder": 1, "source_frame": 17 | null,
+//                               "onset_frame": 18 | null, "method": "visibility",
+//                               "frames_used": 3, "faces", "faces_recovered", "faces_unseen",
+//                               "sway_px": 1.2}, ...],
+//                  "unseen_regions": [<region ids with faces no frame saw>],
+//                  "warnings": ["only the capture frame: hidden surface not recovered", ...]}}
 //
 // "timings_ms" has one key per core::Stage (core::stage_name), in pipeline
 // order, plus "total". "occlusion_frame" is the colour-frame index the hidden
-// surface was textured from, or null when no occlusion was recovered.
+// surface was textured from (the caller's ScanMeta::occlusion_frame, else the
+// first recovered region's source frame), or null when nothing was recovered.
 #pragma once
 
 #include <chrono>

@@ -45,6 +45,30 @@ bool near_label_edge(const GreyView& labels, int x, int y, int margin) {
 
 }  // namespace
 
+int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth) {
+  const Intrinsics& k = truth.intrinsics;
+  std::vector<int> votes(truth.occluder_parts.size(), 0);
+  if (votes.empty() || truth.labels.empty()) return -1;
+  for (auto fh : mesh.faces()) {
+    if (mesh.data(fh).hole != hole) continue;
+    OpenMesh::Vec3d c(0, 0, 0);
+    for (auto vh : mesh.fv_range(fh)) c += mesh.point(vh);
+    c /= 3.0;
+    if (!(c[2] > 1e-6)) continue;
+    const int x = static_cast<int>(std::lround(k.fx * c[0] / c[2] + k.cx));
+    const int y = static_cast<int>(std::lround(k.fy * c[1] / c[2] + k.cy));
+    if (x < 0 || y < 0 || x >= truth.labels.width || y >= truth.labels.height) continue;
+    const std::uint8_t label = truth.labels.at(x, y);
+    if (label >= 64) continue;
+    for (std::size_t o = 0; o < votes.size(); ++o)
+      if ((truth.occluder_parts[o] >> label) & 1u) ++votes[o];
+  }
+  int best = -1;
+  for (std::size_t o = 0; o < votes.size(); ++o)
+    if (votes[o] > 0 && (best < 0 || votes[o] > votes[static_cast<std::size_t>(best)])) best = static_cast<int>(o);
+  return best;
+}
+
 Result<TextureQuality> evaluate_texture(const Mesh& mesh, const MeshTexturing& tex, const TextureTruth& truth,
                                         const TextureMetricsParams& params) {
   const Intrinsics& k = truth.intrinsics;
@@ -111,7 +135,9 @@ Result<TextureQuality> evaluate_texture(const Mesh& mesh, const MeshTexturing& t
       if (near_label_edge(truth.labels, x, y, params.edge_margin_px) ||
           near_label_edge(truth.hidden_labels, x, y, params.edge_margin_px))
         continue;
-      if (occluder && behind != 0 && !behind_is_occluder && zbuf[1][p] < std::numeric_limits<float>::max()) {
+      const bool hidden_truth = occluder && behind != 0 && !behind_is_occluder;
+      q.hidden_truth_px += hidden_truth;
+      if (hidden_truth && zbuf[1][p] < std::numeric_limits<float>::max()) {
         const Sample& s = samples[1][p];
         const Bgr8 t = truth.hidden_color.at(x, y), o = truth.visible_color.at(x, y);
         rec[0] += std::fabs(s.c[0] - t.b);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 
 #include "core/error.h"
 #include "core/frame.h"
@@ -22,14 +23,23 @@ struct TextureTruth {
   GreyView labels;           // part per pixel, 0 = not the person
   GreyView hidden_labels;    // labels of the render without the occluders
   std::uint64_t occluder_labels = 0;  // bit i: label i is an occluding part
+  // Optional, per occluder o: its parts (bit i = label i) and the first frame
+  // it hides the body (-1 = never). For the onset check.
+  std::span<const std::uint64_t> occluder_parts;
+  std::span<const int> onset_frames;
 };
 
 struct TextureQuality {
-  // Recovered region: pixels covered by a hole >= 1 face where the truth has
-  // an occluder in front of body. Mean absolute error per channel (B, G, R)
-  // and their mean, 8-bit levels.
+  // Recovered region: ground-truth hidden pixels (the truth has an occluder
+  // in front of body there, at least edge_margin_px from a label change) that
+  // a recovered (hole >= 1) face covers; the texel its UVs give is compared to
+  // the true hidden colour. Mean absolute error per channel (B, G, R) and
+  // their mean, 8-bit levels. Pixels of the hidden truth no recovered face
+  // covers are counted in hidden_truth_px, not in the error: the figure
+  // measures the texture, not how much of the hole the geometry filled.
   double recovered_mae[3]{}, recovered_mae_mean = 0;
   int recovered_px = 0;
+  int hidden_truth_px = 0;      // all ground-truth hidden pixels (the coverage denominator)
   // Share of recovered texels closer (L1) to the occluder's colour than to the
   // true hidden colour, over pixels where those two differ by more than
   // distinct_l1 (elsewhere "closer" means nothing).
@@ -49,6 +59,11 @@ struct TextureMetricsParams {
 // every face's texture (bilinear) at its interpolated UV. Errors: InvalidInput
 // (missing truth images, sizes disagreeing with the intrinsics, texturing spans
 // shorter than the faces).
+// The truth occluder (index into truth.occluder_parts) in front of hidden
+// region `hole` of `mesh`: the one whose parts the truth labels show at most
+// of the region's face centroids; -1 when none.
+int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth);
+
 Result<TextureQuality> evaluate_texture(const Mesh& mesh, const MeshTexturing& texturing, const TextureTruth& truth,
                                         const TextureMetricsParams& params = {});
 

@@ -27,6 +27,15 @@ const char* track_warning_text(TrackWarning bit) noexcept {
   return "unknown warning";
 }
 
+const char* source_rule_name(SourceRule rule) noexcept {
+  switch (rule) {
+    case SourceRule::Scout: return "scout";
+    case SourceRule::Visibility: return "visibility";
+    case SourceRule::Displacement: return "displacement";
+  }
+  return "unknown";
+}
+
 CameraModel::CameraModel(const FrameSequence& frames)
     : depth_(frames.depth_intrinsics),
       color_(frames.registration.registered ? frames.depth_intrinsics : frames.color_intrinsics),
@@ -170,6 +179,8 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   tmp_buf_.create(h, w, CV_8U);
   inner_buf_.create(h, w, CV_8U);
   zvis_buf_.create(h, w, CV_32F);
+  part_buf_.create(h, w, CV_8U);
+  queue_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
   for (auto& p : pyramid_) p.reserve(16);
   face_frame_.assign(max_faces_, kVisible);
   vpx_.assign(max_vertices_, OpenMesh::Vec2f(0, 0));
@@ -203,6 +214,8 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   fit_src_.assign(nb, {});
   fit_dst_.assign(nb, {});
   corners_.reserve(static_cast<std::size_t>(std::max(kMaxHoleFeatures, kMaxBorderFeatures)) + 8);
+  part_pts_.assign(max_holes_ * kPartSamples, {});
+  part_n_.assign(max_holes_, 0);
   scratch_x_.assign(std::max({max_vertices_, nf, nb}), 0);
   scratch_y_.assign(std::max({max_vertices_, nf, nb}), 0);
 }
@@ -358,7 +371,67 @@ bool Tracker::build_pyramid(const ColorView& color, int slot, const TrackParams&
   return true;
 }
 
-void Tracker::pick_features(const TrackParams& params) {
+// The occluding part in front of hole k, as a mask in part_buf_(roi): the
+// capture depth nearer than the hidden surface by part_margin_m, flooded from
+// the part's curtain vertices (occluder id) and from the hole's own footprint
+// where something is in front of it. Returns its pixel count (0 without
+// capture depth). Why not the hole's footprint alone: the filled patch may be
+// a sliver along the part's edge, too thin for a feature, while the part
+// itself (a forearm) is wide.
+int Tracker::build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, const TrackParams& params) {
+  cv::Mat part = part_buf_(roi);
+  part.setTo(0);
+  if (capture_depth_.empty()) return 0;
+  const cv::Mat hole_map = header(hole_map_buf_, width_, height_);
+  const double near_mm = std::max(1.0, (hole_zmin_[k] - 0.8) * 1000.0);
+  const double far_mm = (hole_zmin_[k] - params.part_margin_m) * 1000.0;
+  auto in_front = [&](int x, int y) {
+    float du, dv;
+    camera_.color_to_depth(static_cast<float>(x), static_cast<float>(y), hole_zmed_[k], du, dv);
+    const int ix = static_cast<int>(std::lround(du)), iy = static_cast<int>(std::lround(dv));
+    if (ix < 0 || iy < 0 || ix >= capture_depth_.width || iy >= capture_depth_.height) return false;
+    const double d = capture_depth_.at(ix, iy);
+    return d > near_mm && d < far_mm;
+  };
+  std::size_t head = 0, tail = 0;
+  auto push = [&](int x, int y) {
+    if (!roi.contains(cv::Point(x, y))) return;
+    std::uint8_t& m = part.at<std::uint8_t>(y - roi.y, x - roi.x);
+    if (m || !in_front(x, y)) return;
+    m = 255;
+    queue_[tail++] = y * width_ + x;
+  };
+  const int occ = holes_[k].occluder;
+  if (occ > 0)
+    for (auto vh : mesh.vertices()) {
+      const auto vi = static_cast<std::size_t>(vh.idx());
+      if (mesh.data(vh).occluder != occ || !vok_[vi]) continue;
+      push(static_cast<int>(std::lround(vpx_[vi][0])), static_cast<int>(std::lround(vpx_[vi][1])));
+    }
+  const cv::Rect fp = hole_roi_[k];
+  for (int y = fp.y; y < fp.y + fp.height; ++y)
+    for (int x = fp.x; x < fp.x + fp.width; ++x)
+      if (hole_map.at<std::uint8_t>(y, x) == k + 1) push(x, y);
+  while (head < tail) {
+    const int p = queue_[head++];
+    const int x = p % width_, y = p / width_;
+    push(x + 1, y);
+    push(x - 1, y);
+    push(x, y + 1);
+    push(x, y - 1);
+  }
+  const int n = static_cast<int>(tail);
+  const int stride = std::max(1, (n + kPartSamples - 1) / kPartSamples);
+  int m = 0;
+  for (int i = 0; i < n && m < kPartSamples; i += stride)
+    part_pts_[k * kPartSamples + static_cast<std::size_t>(m++)] =
+        cv::Point2f(static_cast<float>(queue_[static_cast<std::size_t>(i)] % width_),
+                    static_cast<float>(queue_[static_cast<std::size_t>(i)] / width_));
+  part_n_[k] = m;
+  return n;
+}
+
+void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
   cv::Mat hole_map = header(hole_map_buf_, width_, height_);
   cv::Mat grey = header(grey_buf_[0], width_, height_);
   cv::Mat zvis = header(zvis_buf_, width_, height_);
@@ -372,12 +445,18 @@ void Tracker::pick_features(const TrackParams& params) {
   for (std::size_t k = 0; k < n_holes_; ++k) {
     feat_start_[k] = nf;
     border_start_[k] = nb;
+    part_n_[k] = 0;
     const cv::Rect fp = hole_roi_[k];
     if (fp.area() == 0) continue;
-    const int pad = params.ring_outer_px + 2;
+    const int pad = std::max(params.ring_outer_px + 2, params.part_search_px);
     const cv::Rect roi = cv::Rect(fp.x - pad, fp.y - pad, fp.width + 2 * pad, fp.height + 2 * pad) & image;
-    cv::Mat mask = mask_buf_(roi), eroded = tmp_buf_(roi), ring = ring_buf_(roi);
+    cv::Mat mask = mask_buf_(roi), eroded = tmp_buf_(roi), ring = ring_buf_(roi), part = part_buf_(roi);
     cv::compare(hole_map(roi), cv::Scalar(static_cast<double>(k + 1)), mask, cv::CMP_EQ);
+    // Features on the occluding part; on the hole's footprint when the part
+    // cannot be found (no capture depth) or is tiny.
+    const int part_px = build_part(mesh, k, roi, params);
+    if (part_px >= 50) cv::bitwise_or(mask, part, mask);
+    else part_n_[k] = 0;
     cv::erode(mask, eroded, erode_kernel_);
     cv::goodFeaturesToTrack(grey(roi), corners_, max_feat, params.feature_quality, params.feature_min_distance_px,
                             eroded);
@@ -388,16 +467,18 @@ void Tracker::pick_features(const TrackParams& params) {
     }
     holes_[k].features = nf - feat_start_[k];
 
-    // The body ring: near the footprint, off every occluding part, at the
-    // hidden surface's depth (not the arm in front, not the wall behind).
+    // The body ring: near the part and the hole, off every occluding part, at
+    // the hidden surface's depth (not the arm in front, not the wall behind).
     cv::dilate(mask, ring, ring_outer_kernel_);
+    cv::dilate(mask, eroded, ring_inner_kernel_);
     const float znear = hole_zmin_[k] - 0.05f, zfar = hole_zmax_[k] + 0.10f;
     for (int y = 0; y < roi.height; ++y) {
       std::uint8_t* r = ring.ptr<std::uint8_t>(y);
+      const std::uint8_t* near_part = eroded.ptr<std::uint8_t>(y);
       const std::uint8_t* in = inner.ptr<std::uint8_t>(y + roi.y) + roi.x;
       const float* z = zvis.ptr<float>(y + roi.y) + roi.x;
       for (int x = 0; x < roi.width; ++x)
-        if (r[x] && (in[x] || z[x] < znear || z[x] > zfar)) r[x] = 0;
+        if (r[x] && (near_part[x] || in[x] || z[x] < znear || z[x] > zfar)) r[x] = 0;
     }
     if (max_border > 0) {
       cv::goodFeaturesToTrack(grey(roi), corners_, max_border, params.feature_quality,
@@ -505,7 +586,7 @@ bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int fra
   }
   if (n != 3) return false;
   pts[3] = c / 3.0;
-  const double tol_mm = params.visible_tolerance_m * 1000.0;
+  const double near_mm = params.visible_near_m * 1000.0, far_mm = params.visible_far_m * 1000.0;
   for (const auto& x : pts) {
     float du, dv, cu, cv_;
     if (!camera_.to_depth(x, du, dv) || !camera_.to_color(x, cu, cv_)) return false;
@@ -513,17 +594,18 @@ bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int fra
     a.apply(cu, cv_, mu, mv);
     const int px = static_cast<int>(std::lround(du + (mu - cu))), py = static_cast<int>(std::lround(dv + (mv - cv_)));
     const double z_mm = x[2] * 1000.0;
-    bool ok = false;
-    static constexpr int kOff[5][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-    for (const auto& o : kOff) {
-      const int xx = px + o[0], yy = py + o[1];
-      if (xx < 0 || yy < 0 || xx >= depth.width || yy >= depth.height) continue;
-      const std::uint16_t d = depth.at(xx, yy);
-      if (d == 0) continue;
-      ok = std::fabs(d - z_mm) <= tol_mm;
-      break;
-    }
-    if (!ok) return false;
+    // Every measured pixel around it must agree: an occluder's edge next to
+    // the projection would put its colour into the face's texels.
+    int agree = 0;
+    for (int yy = py - 1; yy <= py + 1; ++yy)
+      for (int xx = px - 1; xx <= px + 1; ++xx) {
+        if (xx < 0 || yy < 0 || xx >= depth.width || yy >= depth.height) continue;
+        const std::uint16_t d = depth.at(xx, yy);
+        if (d == 0) continue;
+        if (d < z_mm - near_mm || d > z_mm + far_mm) return false;
+        ++agree;
+      }
+    if (agree == 0) return false;
   }
   return true;
 }
@@ -531,6 +613,13 @@ bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int fra
 float Tracker::footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept {
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   float best = 0;
+  if (part_n_[k] > 0) {
+    for (int i = 0; i < part_n_[k]; ++i) {
+      const cv::Point2f& p = part_pts_[k * kPartSamples + static_cast<std::size_t>(i)];
+      best = std::max(best, (p.x - fx) * dx + (p.y - fy) * dy);
+    }
+    return best;
+  }
   for (int i = hole_vertex_start_[k + 1]; i < hole_vertex_start_[k + 2]; ++i) {
     const auto& p = vpx_[static_cast<std::size_t>(hole_vertices_[static_cast<std::size_t>(i)])];
     best = std::max(best, (p[0] - fx) * dx + (p[1] - fy) * dy);
@@ -628,7 +717,9 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   stats.rule_used = rule;
 
   build_pyramid(capture, 0, params);
-  pick_features(params);
+  capture_depth_ = static_cast<std::size_t>(c) < frames.depths.size() ? frames.depths[static_cast<std::size_t>(c)]
+                                                                    : DepthView{};
+  pick_features(mesh, params);
   const int total_feat = feat_start_[n_holes_];
   for (std::size_t k = 0; k < n_holes_; ++k) {
     hole_done_[k] = 0;
@@ -712,6 +803,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
             const float t = footprint_extent(hole, fc.x, fc.y, dx, dy) + static_cast<float>(params.scout_margin_px);
             if (!on_body(depth, f.x + t * dx, f.y + t * dy, hole)) {
               ht.onset_frame = processed_[static_cast<std::size_t>(n_processed - 2)];
+              ht.scout_frame = k;
               if (rule == SourceRule::Scout) source_here = true;
             }
           }
@@ -747,7 +839,10 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
           if (face_seen(mesh, fh, hole, k, depth, params)) ff = static_cast<std::int16_t>(k);
           else left = true;
         }
-        if (!left) hole_done_[h] = 1;
+        // Done when every face is seen and the onset is known, or a few
+        // frames past the scout's frame (older frames rarely see more).
+        const bool onset_known = ht.onset_frame >= 0 || ht.features_alive == 0 || ht.features == 0;
+        if ((!left && onset_known) || (ht.scout_frame >= 0 && k <= ht.scout_frame - 3)) hole_done_[h] = 1;
       }
     }
     next_slot = slot;
@@ -760,6 +855,9 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     if (rule != SourceRule::Visibility) {
       const int src = holes_[static_cast<std::size_t>(hole - 1)].source_frame;
       if (src >= 0) ff = static_cast<std::int16_t>(src);
+    } else if (ff == kUnseen && params.unseen_from_scout) {
+      const int src = holes_[static_cast<std::size_t>(hole - 1)].scout_frame;
+      if (src >= 0) ff = static_cast<std::int16_t>(src);
     }
     if (ff == kUnseen) ++holes_[static_cast<std::size_t>(hole - 1)].faces_unseen;
   }
@@ -769,12 +867,12 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     stats.unseen_faces += ht.faces_unseen;
     stats.recovered_faces += ht.faces - ht.faces_unseen;
     if (rule != SourceRule::Visibility && ht.source_frame < 0 && ht.faces > 0) stats.warnings |= kTrackNoSource;
-    if (ht.source_frame >= 0) {
+    if (const int sf = ht.source_frame >= 0 ? ht.source_frame : ht.scout_frame; sf >= 0) {
       const cv::Rect r = hole_roi_[h];
       const float cx = static_cast<float>(r.x) + 0.5f * static_cast<float>(r.width);
       const float cy = static_cast<float>(r.y) + 0.5f * static_cast<float>(r.height);
       float mx, my;
-      motion(ht.hole, ht.source_frame).apply(cx, cy, mx, my);
+      motion(ht.hole, sf).apply(cx, cy, mx, my);
       ht.sway_px = std::hypot(mx - cx, my - cy);
     }
   }

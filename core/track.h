@@ -111,6 +111,9 @@ enum class SourceRule : std::uint8_t {
   Displacement,  // per hole: the latest frame where the part left its capture footprint (colour only)
 };
 
+// "scout", "visibility", "displacement" (config and scan.json spelling).
+const char* source_rule_name(SourceRule rule) noexcept;
+
 enum class SwayModel : std::uint8_t { Similarity, Affine };
 
 struct TrackParams {
@@ -129,7 +132,19 @@ struct TrackParams {
   double scout_margin_px = 2;           // t = footprint extent ahead of f + this
   double body_band_near_m = 0.5;        // "on the person": depth within [z_min - near, z_max + far]
   double body_band_far_m = 0.3;         // of the hidden surface
-  double visible_tolerance_m = 0.025;   // Visibility: depth agreement
+  // Visibility: frame k sees a face when its depth around the face's
+  // projection is nowhere nearer than the face by visible_near_m (nothing in
+  // front: the occluder is several cm in front of the body) nor farther by
+  // visible_far_m. Asymmetric because a filled patch is smoother than the
+  // body (belly and chest bulge toward the camera under an arm).
+  double visible_near_m = 0.04;
+  double visible_far_m = 0.08;
+  // The occluding part in the capture frame: capture depth nearer than the
+  // hidden surface by part_margin_m, connected to the part's curtain vertices
+  // or to the hole, within part_search_px of the hole.
+  double part_margin_m = 0.04;
+  int part_search_px = 100;
+  bool unseen_from_scout = true;        // Visibility: faces no depth saw take the scout's source frame
   bool compensate_sway = true;          // map recovered UVs through the body's motion
   SwayModel sway_model = SwayModel::Affine;  // a turning torso foreshortens: affine fits it better
   int min_sway_features = 6;            // below: median translation; below 3: identity
@@ -161,6 +176,7 @@ struct HoleTrack {
   int border_features = 0;    // picked on the body around it
   int onset_frame = -1;       // scouting point reaches the body (-1 = not found)
   int source_frame = -1;      // Scout/Displacement: the frame used (-1 = none)
+  int scout_frame = -1;       // the frame before the onset (the scouting point's source frame)
   int faces_unseen = 0;       // faces no frame saw
   float sway_px = 0;          // displacement the sway map gives at the footprint's centre (source frame)
 };
@@ -204,7 +220,8 @@ class Tracker {
  private:
   Result<TrackStats> run_impl(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params);
   bool build_footprints(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params, TrackStats& stats);
-  void pick_features(const TrackParams& params);
+  void pick_features(const Mesh& mesh, const TrackParams& params);
+  int build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, const TrackParams& params);
   bool build_pyramid(const ColorView& color, int slot, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
@@ -254,6 +271,14 @@ class Tracker {
   std::vector<cv::Point2f> border_capture_, border_frame_, fit_src_, fit_dst_;
   std::vector<cv::Point2f> corners_;
   std::vector<float> scratch_x_, scratch_y_;
+  // The occluding part per hole: mask (ROI of the run), flood queue, and up to
+  // kPartSamples of its pixels (for its extent along a direction).
+  static constexpr int kPartSamples = 256;
+  cv::Mat part_buf_;
+  std::vector<int> queue_;
+  std::vector<cv::Point2f> part_pts_;
+  std::vector<int> part_n_;
+  DepthView capture_depth_;
 };
 
 }  // namespace boothscan::core

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/metrics.h"
+#include "core/texture_metrics.h"
 #include "tools/synth/synth.h"
 
 namespace boothscan::synth {
@@ -16,8 +17,11 @@ namespace boothscan::synth {
 // Bit i set when label i is a part of some occluder.
 std::uint64_t occluder_label_mask(const SynthTruth& truth) noexcept;
 
-// Views into `output` (valid while it lives).
+// Views into `output` (valid while it lives). `parts` receives the part mask
+// per occluder and `onsets` their onset frames (the TextureTruth spans view them).
 core::GroundTruth ground_truth(const SynthOutput& output);
+core::TextureTruth texture_truth(const SynthOutput& output, std::vector<std::uint64_t>& parts,
+                                 std::vector<int>& onsets);
 
 struct LoadedTruth {
   core::Intrinsics intrinsics;
@@ -27,8 +31,10 @@ struct LoadedTruth {
   core::ColorImage visible_color, hidden_color;
   std::uint64_t occluder_labels = 0;
   std::vector<int> onset_frames;  // per occluder, -1 = never
+  std::vector<std::uint64_t> occluder_parts;  // per occluder: bit i = label i is one of its parts
 
   core::GroundTruth view() const;
+  core::TextureTruth texture_view() const;
 };
 
 // Reads truth.json and the images `boothscan synth` writes into a truth/

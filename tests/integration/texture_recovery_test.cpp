@@ -1,0 +1,108 @@
+// Texture recovery (stages 11-12, paper §6) on the whole pipeline's output:
+// synth recordings (30 frames, 640x480, default noise) of arm-across,
+// both-arms and side-step, each with and without body sway, measured against
+// the synth ground truth. The targets of the issue are asserted here; the
+// figures are printed.
+//
+// Recovered-region colour error: over the ground-truth hidden pixels (an
+// occluder in front of body in the truth, away from label edges) that a
+// recovered face covers (core/texture_metrics.h) — so it measures the texture,
+// not how much of the hole the geometry filled; the share covered is printed.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/reconstructor.h"
+#include "core/texture_metrics.h"
+#include "tests/support/synth_recordings.h"
+
+namespace boothscan::core {
+namespace {
+
+using test::TextureCase;
+
+struct Measured {
+  TextureQuality quality;
+  ReconstructStats stats;
+  // Per truth occluder: the onset of its largest region (-2 = no region).
+  std::vector<int> onset_found;
+  std::vector<int> onset_truth;
+};
+
+Measured measure(const TextureCase& c) {
+  const test::Recording& rec = test::recording(c);
+  static Reconstructor reconstructor{Limits{}};
+  Measured m;
+  auto model = reconstructor.run(rec.capture());
+  EXPECT_TRUE(model.has_value()) << (model ? "" : model.error().message);
+  if (!model) return m;
+  m.stats = *model->stats;
+  const TextureTruth truth = rec.truth();
+  auto q = evaluate_texture(*model->mesh, model->texturing, truth);
+  EXPECT_TRUE(q.has_value()) << (q ? "" : q.error().message);
+  if (q) m.quality = *q;
+  m.onset_truth.assign(truth.onset_frames.begin(), truth.onset_frames.end());
+  m.onset_found.assign(m.onset_truth.size(), -2);
+  std::vector<int> best_faces(m.onset_truth.size(), 0);
+  for (const OcclusionRegion& r : model->occlusion) {
+    const int o = truth_occluder_of_region(*model->mesh, r.region, truth);
+    if (o < 0) continue;
+    if (r.faces > best_faces[static_cast<std::size_t>(o)]) {
+      best_faces[static_cast<std::size_t>(o)] = r.faces;
+      m.onset_found[static_cast<std::size_t>(o)] = r.onset_frame;
+    }
+  }
+  std::printf("%-11s sway=%d rule=%-10s rec_mae=%5.2f occ_like=%5.2f%% vis_mae=%4.2f covered=%d/%d px "
+              "textures=%d track=%.2f ms texture=%.2f ms |",
+              test::case_name(c).c_str(), c.sway, source_rule_name(m.stats.texture.rule_used),
+              m.quality.recovered_mae_mean, 100 * m.quality.occluder_like_fraction, m.quality.visible_mae_mean,
+              m.quality.recovered_px, m.quality.hidden_truth_px, m.stats.texture.materials,
+              m.stats.timings[Stage::Track], m.stats.timings[Stage::Texture]);
+  for (std::size_t o = 0; o < m.onset_truth.size(); ++o)
+    std::printf(" occluder %zu onset %d (truth %d);", o, m.onset_found[o], m.onset_truth[o]);
+  for (const OcclusionRegion& r : model->occlusion)
+    std::printf(" region %d: %d faces, src %d, onset %d, sway %.1f px;", r.region, r.faces, r.source_frame,
+                r.onset_frame, r.sway_px);
+  std::printf("\n");
+  return m;
+}
+
+class TextureRecovery : public ::testing::TestWithParam<TextureCase> {};
+
+TEST_P(TextureRecovery, MeetsTheColourAndOnsetTargets) {
+  const TextureCase c = GetParam();
+  const Measured m = measure(c);
+  const std::string name = test::case_name(c) + (c.sway ? " with sway" : "");
+  EXPECT_TRUE(m.stats.texture.recovered) << name << ": nothing recovered (" << m.stats.texture.note << ")";
+  ASSERT_GT(m.quality.recovered_px, 0) << name << ": no ground-truth hidden pixel is covered by a recovered face";
+  EXPECT_LE(m.quality.recovered_mae_mean, 10.0)
+      << name << ": recovered-region colour error, expected <= 10/255, got " << m.quality.recovered_mae_mean;
+  EXPECT_LT(m.quality.occluder_like_fraction, 0.02)
+      << name << ": recovered texels nearer the occluder's colour, expected < 2%, got "
+      << 100 * m.quality.occluder_like_fraction << "%";
+  EXPECT_LE(m.quality.visible_mae_mean, 6.0)
+      << name << ": visible-region colour error, expected <= 6/255, got " << m.quality.visible_mae_mean;
+  for (std::size_t o = 0; o < m.onset_truth.size(); ++o) {
+    if (m.onset_truth[o] < 0) continue;
+    EXPECT_NE(m.onset_found[o], -2) << name << ": occluder " << o << " has no hidden region in the model";
+    if (m.onset_found[o] == -2) continue;
+    EXPECT_NEAR(m.onset_found[o], m.onset_truth[o], 1)
+        << name << ": occluder " << o << " onset expected " << m.onset_truth[o] << " +-1, got " << m.onset_found[o];
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Synth, TextureRecovery, ::testing::ValuesIn(test::kTextureCases),
+                         [](const ::testing::TestParamInfo<TextureCase>& p) {
+                           std::string n = test::case_name(p.param) + (p.param.sway ? "_sway" : "");
+                           for (char& ch : n)
+                             if (ch == '-') ch = '_';
+                           return n;
+                         });
+
+}  // namespace
+}  // namespace boothscan::core

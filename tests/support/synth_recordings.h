@@ -1,0 +1,49 @@
+// tests/support/synth_recordings.h — synth recordings rendered in memory once
+// per process, as CaptureViews for the pipeline and TextureTruth for
+// core/texture_metrics: the texture-recovery cases of the integration tests
+// and the texture benchmark.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/reconstructor.h"
+#include "core/texture_metrics.h"
+#include "tools/synth/synth.h"
+
+namespace boothscan::test {
+
+struct TextureCase {
+  synth::ScenarioId scenario = synth::ScenarioId::ArmAcross;
+  bool sway = false;
+};
+
+// arm-across, both-arms, side-step, each without and with sway.
+inline constexpr std::array<TextureCase, 6> kTextureCases{{{synth::ScenarioId::ArmAcross, false},
+                                                          {synth::ScenarioId::ArmAcross, true},
+                                                          {synth::ScenarioId::BothArms, false},
+                                                          {synth::ScenarioId::BothArms, true},
+                                                          {synth::ScenarioId::SideStep, false},
+                                                          {synth::ScenarioId::SideStep, true}}};
+
+std::string case_name(const TextureCase& c);  // "arm-across"
+
+struct Recording {
+  synth::SynthOutput out;
+  std::vector<core::ColorView> colors;
+  std::vector<core::DepthView> depths;
+  std::vector<std::int64_t> t_us;
+  std::vector<std::uint64_t> occluder_parts;
+  std::vector<int> onsets;
+  core::CaptureView capture() const;  // every frame, the last is the capture frame
+  core::TextureTruth truth() const;
+};
+
+// Rendered on first use (30 frames, 640x480, default noise, seed 1), then
+// cached for the life of the process. Aborts the test (ADD_FAILURE) and
+// returns an empty recording if synth fails.
+const Recording& recording(const TextureCase& c);
+
+}  // namespace boothscan::test
