@@ -217,6 +217,12 @@ $(BUILD)/tests/quality_tests: $(call obj,$(QUALITY_SRC) $(TEST_SUPPORT_SRC)) $(A
 	@$(if $(Q),echo "  LD      $@")
 	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $(call obj,$(QUALITY_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS) $(LINK_LIBS) $(GTEST_LIBS)
 
+# --- texture recovery: the integration tests read the written OBJ back with
+# tinyobjloader (libtinyobjloader-dev, in DEB_TEST) and `assimp info`
+# (assimp-utils).
+$(BUILD)/tests/integration_tests: LINK_LIBS += $(call pkg_libs,tinyobjloader)
+# --- end texture recovery
+
 quality: $(TEST_QUALITY)
 	@tests/run_suites.sh $(TEST_QUALITY)
 

@@ -362,6 +362,25 @@ void print_quality_table(std::FILE* out, std::span<const QualityColumn> columns)
   row("back-facing faces", [](R r) { return r.validity.back_facing_faces; }, " %14d");
   row("filled faces crossing the occluder", [](R r) { return r.validity.filled_faces_crossing_occluder; }, " %14d");
   row("mesh valid", [](R r) { return r.validity.valid() ? "yes" : "no"; }, " %14s");
+  bool any_texture = false;
+  for (const QualityColumn& c : columns) any_texture = any_texture || c.texture.measured;
+  if (!any_texture) return;
+  auto trow = [&](const char* label, auto value_of, const char* format) {
+    std::fprintf(out, "  %-40s", label);
+    for (const QualityColumn& c : columns) {
+      if (c.texture.measured) std::fprintf(out, format, value_of(c.texture));
+      else std::fprintf(out, " %14s", "-");
+    }
+    std::fputc('\n', out);
+  };
+  using T = const TextureReport&;
+  trow("onset found/truth per occluder", [](T t) { return t.onsets.c_str(); }, " %14s");
+  trow("onset worst error (frames)", [](T t) { return t.onset_worst_error; }, " %14d");
+  trow("recovered colour error (/255)", [](T t) { return t.recovered_mae; }, " %14.2f");
+  trow("recovered texels occluder-like (%)", [](T t) { return t.occluder_like_pct; }, " %14.2f");
+  trow("hidden pixels given a colour", [](T t) { return t.recovered_px; }, " %14d");
+  trow("hidden pixels (truth)", [](T t) { return t.hidden_px; }, " %14d");
+  trow("visible colour error (/255)", [](T t) { return t.visible_mae; }, " %14.2f");
 }
 
 }  // namespace boothscan::core

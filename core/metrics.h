@@ -76,10 +76,23 @@ struct QualityReport {
 // missing or disagree with the intrinsics in size.
 Result<QualityReport> evaluate_mesh(const Mesh& mesh, const GroundTruth& truth, const MetricsParams& params = {});
 
+// Texture figures of a textured model (core/texture_metrics.h
+// evaluate_scan_texture); printed when `measured`.
+struct TextureReport {
+  bool measured = false;
+  std::string onsets;             // per truth occluder "found/truth", "-" = no region or not found
+  int onset_worst_error = -1;     // largest |found - truth| in frames; -1 when an onset was not found
+  double recovered_mae = 0;       // 8-bit levels, mean over B, G, R
+  double occluder_like_pct = 0;
+  double visible_mae = 0;
+  int recovered_px = 0, hidden_px = 0;  // ground-truth hidden pixels given a colour / all
+};
+
 // One column of the quality table: a method and its report.
 struct QualityColumn {
   std::string name;
   QualityReport report;
+  TextureReport texture;
 };
 
 // Prints the quality table (a row per measure, a column per method) as

@@ -419,6 +419,7 @@ Result<ScanModel> Reconstructor::Impl::run(const CaptureView& capture) {
   model.mesh = &mesh;
   model.texturing = texturing();
   model.stats = &stats;
+  model.track = &tracker;
   model.occlusion = std::span<const OcclusionRegion>(stats.texture.region.data(),
                                                      static_cast<std::size_t>(stats.texture.reported_regions()));
   return model;

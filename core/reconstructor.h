@@ -136,6 +136,9 @@ struct ScanModel {
   const ReconstructStats* stats = nullptr;
   // Per hidden region: its source frame, onset and method (stats->texture).
   std::span<const OcclusionRegion> occlusion;
+  // Stage 11's result (per-face and per-pixel source frames, sway maps), for
+  // evaluation (core/texture_metrics evaluate_recovery).
+  const Tracker* track = nullptr;
 };
 
 class Reconstructor {

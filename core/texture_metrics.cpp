@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "core/preview.h"
@@ -44,6 +45,85 @@ bool near_label_edge(const GreyView& labels, int x, int y, int margin) {
 }
 
 }  // namespace
+
+Result<TextureQuality> evaluate_recovery(const Tracker& track, std::span<const ColorView> colors,
+                                         const TextureTruth& truth, const TextureMetricsParams& params) {
+  const Intrinsics& k = truth.intrinsics;
+  const int w = k.width, h = k.height;
+  auto sized = [&](const auto& v) { return !v.empty() && v.width == w && v.height == h; };
+  if (!k.valid() || !sized(truth.visible_color) || !sized(truth.hidden_color) || !sized(truth.labels) ||
+      !sized(truth.hidden_labels))
+    return fail(Errc::InvalidInput, "texture metrics: truth images missing or not of the intrinsics' size");
+  TextureQuality q;
+  double rec[3]{};
+  int occ_like = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::uint8_t label = truth.labels.at(x, y), behind = truth.hidden_labels.at(x, y);
+      const bool occluder = label < 64 && ((truth.occluder_labels >> label) & 1u);
+      const bool behind_is_occluder = behind < 64 && ((truth.occluder_labels >> behind) & 1u);
+      if (!occluder || behind == 0 || behind_is_occluder) continue;
+      if (near_label_edge(truth.labels, x, y, params.edge_margin_px) ||
+          near_label_edge(truth.hidden_labels, x, y, params.edge_margin_px))
+        continue;
+      ++q.hidden_truth_px;
+      int frame = -1;
+      float fx = 0, fy = 0;
+      if (!track.recovered_pixel(x, y, frame, fx, fy) || static_cast<std::size_t>(frame) >= colors.size()) continue;
+      const ColorView& img = colors[static_cast<std::size_t>(frame)];
+      if (img.empty()) continue;
+      const OpenMesh::Vec2f uv = pixel_to_uv(fx, fy, img.width, img.height);
+      const Sample s = sample_bilinear(img, uv[0], uv[1]);
+      const Bgr8 t = truth.hidden_color.at(x, y), o = truth.visible_color.at(x, y);
+      rec[0] += std::fabs(s.c[0] - t.b);
+      rec[1] += std::fabs(s.c[1] - t.g);
+      rec[2] += std::fabs(s.c[2] - t.r);
+      ++q.recovered_px;
+      const int dist = std::abs(t.b - o.b) + std::abs(t.g - o.g) + std::abs(t.r - o.r);
+      if (dist > params.distinct_l1) {
+        ++q.distinct_px;
+        if (l1(s, o) < l1(s, t)) ++occ_like;
+      }
+    }
+  for (int i = 0; i < 3; ++i) q.recovered_mae[i] = q.recovered_px ? rec[i] / q.recovered_px : 0;
+  q.recovered_mae_mean = (q.recovered_mae[0] + q.recovered_mae[1] + q.recovered_mae[2]) / 3;
+  q.occluder_like_fraction = q.distinct_px ? static_cast<double>(occ_like) / q.distinct_px : 0;
+  return q;
+}
+
+Result<TextureReport> evaluate_scan_texture(const Mesh& mesh, const MeshTexturing& texturing, const Tracker& track,
+                                            std::span<const ColorView> colors, const TextureTruth& truth) {
+  auto visible = evaluate_texture(mesh, texturing, truth);
+  if (!visible) return std::unexpected(visible.error());
+  auto recovered = evaluate_recovery(track, colors, truth);
+  if (!recovered) return std::unexpected(recovered.error());
+  TextureReport r;
+  r.measured = true;
+  r.recovered_mae = recovered->recovered_mae_mean;
+  r.occluder_like_pct = 100 * recovered->occluder_like_fraction;
+  r.recovered_px = recovered->recovered_px;
+  r.hidden_px = recovered->hidden_truth_px;
+  r.visible_mae = visible->visible_mae_mean;
+  std::vector<int> found(truth.onset_frames.size(), -2), faces(truth.onset_frames.size(), 0);
+  for (const HoleTrack& h : track.holes()) {
+    const int o = truth_occluder_of_region(mesh, h.hole, truth);
+    if (o < 0 || static_cast<std::size_t>(o) >= found.size()) continue;
+    if (h.faces > faces[static_cast<std::size_t>(o)]) {
+      faces[static_cast<std::size_t>(o)] = h.faces;
+      found[static_cast<std::size_t>(o)] = h.onset_frame;
+    }
+  }
+  r.onset_worst_error = 0;
+  for (std::size_t o = 0; o < found.size(); ++o) {
+    if (!r.onsets.empty()) r.onsets += ' ';
+    r.onsets += (found[o] >= 0 ? std::to_string(found[o]) : std::string("-")) + "/" +
+                std::to_string(truth.onset_frames[o]);
+    if (truth.onset_frames[o] < 0) continue;
+    if (found[o] < 0) r.onset_worst_error = -1;
+    else if (r.onset_worst_error >= 0) r.onset_worst_error = std::max(r.onset_worst_error, std::abs(found[o] - truth.onset_frames[o]));
+  }
+  return r;
+}
 
 int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth) {
   const Intrinsics& k = truth.intrinsics;

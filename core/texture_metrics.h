@@ -10,7 +10,9 @@
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/mesh.h"
+#include "core/metrics.h"
 #include "core/obj_writer.h"
+#include "core/track.h"
 
 namespace boothscan::core {
 
@@ -59,10 +61,28 @@ struct TextureMetricsParams {
 // every face's texture (bilinear) at its interpolated UV. Errors: InvalidInput
 // (missing truth images, sizes disagreeing with the intrinsics, texturing spans
 // shorter than the faces).
+// The recovered region measured independently of the geometry: at every
+// ground-truth hidden pixel (as in evaluate_texture) the colour the recovery
+// rule of the last `track.run()` gives there (Tracker::recovered_pixel: the
+// source frame's colour, bilinear, at the sway-mapped pixel) against the true
+// hidden colour. Fills recovered_*, occluder_like_fraction, distinct_px,
+// recovered_px (pixels the rule gave a colour) and hidden_truth_px of the
+// result; the visible fields stay 0. The colour frames are registered to the
+// truth's grid. Errors: InvalidInput (missing truth images).
+Result<TextureQuality> evaluate_recovery(const Tracker& track, std::span<const ColorView> colors,
+                                         const TextureTruth& truth, const TextureMetricsParams& params = {});
+
 // The truth occluder (index into truth.occluder_parts) in front of hidden
 // region `hole` of `mesh`: the one whose parts the truth labels show at most
 // of the region's face centroids; -1 when none.
 int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth);
+
+// Everything --evaluate prints: the visible colour error of the model
+// (evaluate_texture), the recovered region by the recovery rule
+// (evaluate_recovery), and per truth occluder the onset of its largest region
+// (track.holes(), matched by truth_occluder_of_region) against the truth's.
+Result<TextureReport> evaluate_scan_texture(const Mesh& mesh, const MeshTexturing& texturing, const Tracker& track,
+                                            std::span<const ColorView> colors, const TextureTruth& truth);
 
 Result<TextureQuality> evaluate_texture(const Mesh& mesh, const MeshTexturing& texturing, const TextureTruth& truth,
                                         const TextureMetricsParams& params = {});

@@ -180,6 +180,10 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   inner_buf_.create(h, w, CV_8U);
   zvis_buf_.create(h, w, CV_32F);
   part_buf_.create(h, w, CV_8U);
+  region_buf_.create(h, w, CV_8U);
+  src_map_buf_.create(h, w, CV_16S);
+  zhid_buf_.create(h, w, CV_32F);
+  region_roi_.assign(max_holes_, cv::Rect());
   queue_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
   for (auto& p : pyramid_) p.reserve(16);
   face_frame_.assign(max_faces_, kVisible);
@@ -245,6 +249,8 @@ bool Tracker::build_footprints(const Mesh& mesh, const FrameSequence& frames, co
   cv::Mat zvis = header(zvis_buf_, width_, height_);
   hole_map.setTo(0);
   zvis.setTo(std::numeric_limits<float>::max());
+  cv::Mat zhid = header(zhid_buf_, width_, height_);
+  zhid.setTo(0);
   for (std::size_t k = 0; k < n_holes_; ++k) {
     holes_[k] = HoleTrack{};
     holes_[k].hole = static_cast<int>(k + 1);
@@ -271,8 +277,11 @@ bool Tracker::build_footprints(const Mesh& mesh, const FrameSequence& frames, co
       ++h.faces;
       const auto value = static_cast<std::uint8_t>(std::min(hole, 255));
       raster_triangle(xs[0], ys[0], xs[1], ys[1], xs[2], ys[2], width_, height_,
-                      [&](int x, int y, float, float, float) {
+                      [&](int x, int y, float b0, float b1, float b2) {
                         std::uint8_t& m = hole_map.at<std::uint8_t>(y, x);
+                        float& zh = zhid.at<float>(y, x);
+                        const float z = b0 * zs[0] + b1 * zs[1] + b2 * zs[2];
+                        if (zh == 0 || z < zh) zh = z;
                         if (m == 0) {
                           m = value;
                           ++h.footprint_px;
@@ -358,6 +367,7 @@ bool Tracker::body_texel(int hole, int x, int y) const noexcept {
   if (hole < 1 || static_cast<std::size_t>(hole) > n_holes_ || x < 0 || y < 0 || x >= width_ || y >= height_)
     return false;
   if (inner_buf_.at<std::uint8_t>(y, x)) return false;
+  if (regions_ready_ && region_buf_.at<std::uint8_t>(y, x)) return false;  // hidden, or an occluding part
   const float z = zvis_buf_.at<float>(y, x);
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   return z >= hole_zmin_[k] - 0.05f && z <= hole_zmax_[k] + 0.10f;
@@ -457,6 +467,38 @@ void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
     const int part_px = build_part(mesh, k, roi, params);
     if (part_px >= 50) cv::bitwise_or(mask, part, mask);
     else part_n_[k] = 0;
+    // The hidden region: the hole's footprint and the surface behind its
+    // part, at the filled patch's depth where it has one, else the hole's
+    // median depth.
+    {
+      int x0 = roi.x + roi.width, y0 = roi.y + roi.height, x1 = roi.x - 1, y1 = roi.y - 1;
+      for (int y = 0; y < roi.height; ++y) {
+        const std::uint8_t* mk = mask.ptr<std::uint8_t>(y);
+        std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y + roi.y) + roi.x;
+        std::int16_t* src = src_map_buf_.ptr<std::int16_t>(y + roi.y) + roi.x;
+        float* zh = zhid_buf_.ptr<float>(y + roi.y) + roi.x;
+        for (int x = 0; x < roi.width; ++x) {
+          if (!mk[x] || reg[x]) continue;
+          reg[x] = static_cast<std::uint8_t>(k + 1);
+          src[x] = kUnseen;
+          if (zh[x] == 0) zh[x] = hole_zmed_[k];
+          // Behind an occluding pixel the surface is at least part_margin_m
+          // farther than the occluder: a spurious or nearer patch must not
+          // make the occluder itself pass as the hidden surface.
+          if (part.ptr<std::uint8_t>(y)[x] && !capture_depth_.empty()) {
+            float du, dv;
+            camera_.color_to_depth(static_cast<float>(x + roi.x), static_cast<float>(y + roi.y), zh[x], du, dv);
+            const int ix = static_cast<int>(std::lround(du)), iy = static_cast<int>(std::lround(dv));
+            if (ix >= 0 && iy >= 0 && ix < capture_depth_.width && iy < capture_depth_.height &&
+                capture_depth_.at(ix, iy) != 0)
+              zh[x] = std::max(zh[x], static_cast<float>(capture_depth_.at(ix, iy) / 1000.0 + params.part_margin_m + 0.02));
+          }
+          x0 = std::min(x0, x + roi.x), x1 = std::max(x1, x + roi.x);
+          y0 = std::min(y0, y + roi.y), y1 = std::max(y1, y + roi.y);
+        }
+      }
+      region_roi_[k] = x1 >= x0 ? cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1) : cv::Rect();
+    }
     cv::erode(mask, eroded, erode_kernel_);
     cv::goodFeaturesToTrack(grey(roi), corners_, max_feat, params.feature_quality, params.feature_min_distance_px,
                             eroded);
@@ -573,6 +615,27 @@ bool Tracker::on_body(DepthView depth, float u, float v, int hole) const noexcep
   return n >= 5;
 }
 
+bool Tracker::point_seen(float cu, float cv_, double z_m, const Affine2& a, DepthView depth,
+                         const TrackParams& params) const noexcept {
+  float mu, mv, du, dv;
+  a.apply(cu, cv_, mu, mv);
+  camera_.color_to_depth(mu, mv, z_m, du, dv);
+  const int px = static_cast<int>(std::lround(du)), py = static_cast<int>(std::lround(dv));
+  const double z_mm = z_m * 1000.0, near_mm = params.visible_near_m * 1000.0, far_mm = params.visible_far_m * 1000.0;
+  // Every measured pixel around it must agree: an occluder's edge next to
+  // the projection would put its colour into the texels.
+  int agree = 0;
+  for (int yy = py - 1; yy <= py + 1; ++yy)
+    for (int xx = px - 1; xx <= px + 1; ++xx) {
+      if (xx < 0 || yy < 0 || xx >= depth.width || yy >= depth.height) continue;
+      const std::uint16_t d = depth.at(xx, yy);
+      if (d == 0) continue;
+      if (d < z_mm - near_mm || d > z_mm + far_mm) return false;
+      ++agree;
+    }
+  return agree > 0;
+}
+
 bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
                         const TrackParams& params) const noexcept {
   const Affine2& a = motion(hole, frame);
@@ -586,27 +649,55 @@ bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int fra
   }
   if (n != 3) return false;
   pts[3] = c / 3.0;
-  const double near_mm = params.visible_near_m * 1000.0, far_mm = params.visible_far_m * 1000.0;
   for (const auto& x : pts) {
-    float du, dv, cu, cv_;
-    if (!camera_.to_depth(x, du, dv) || !camera_.to_color(x, cu, cv_)) return false;
-    float mu, mv;
-    a.apply(cu, cv_, mu, mv);
-    const int px = static_cast<int>(std::lround(du + (mu - cu))), py = static_cast<int>(std::lround(dv + (mv - cv_)));
-    const double z_mm = x[2] * 1000.0;
-    // Every measured pixel around it must agree: an occluder's edge next to
-    // the projection would put its colour into the face's texels.
-    int agree = 0;
-    for (int yy = py - 1; yy <= py + 1; ++yy)
-      for (int xx = px - 1; xx <= px + 1; ++xx) {
-        if (xx < 0 || yy < 0 || xx >= depth.width || yy >= depth.height) continue;
-        const std::uint16_t d = depth.at(xx, yy);
-        if (d == 0) continue;
-        if (d < z_mm - near_mm || d > z_mm + far_mm) return false;
-        ++agree;
-      }
-    if (agree == 0) return false;
+    float cu, cv_;
+    if (!camera_.to_color(x, cu, cv_) || !point_seen(cu, cv_, x[2], a, depth, params)) return false;
   }
+  return true;
+}
+
+int Tracker::update_region(int hole, int frame, DepthView depth, const TrackParams& params) {
+  const std::size_t k = static_cast<std::size_t>(hole - 1);
+  const cv::Rect r = region_roi_[k];
+  const Affine2& a = motion(hole, frame);
+  int left = 0;
+  for (int y = r.y; y < r.y + r.height; ++y) {
+    const std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y);
+    std::int16_t* src = src_map_buf_.ptr<std::int16_t>(y);
+    const float* z = zhid_buf_.ptr<float>(y);
+    for (int x = r.x; x < r.x + r.width; ++x) {
+      if (reg[x] != hole || src[x] != kUnseen) continue;
+      if (point_seen(static_cast<float>(x), static_cast<float>(y), z[x], a, depth, params))
+        src[x] = static_cast<std::int16_t>(frame);
+      else
+        ++left;
+    }
+  }
+  return left;
+}
+
+bool Tracker::recovered_pixel(int x, int y, int& frame, float& fx, float& fy) const noexcept {
+  frame = kVisible;
+  if (!regions_ready_ || x < 0 || y < 0 || x >= width_ || y >= height_ || n_holes_ == 0) return false;
+  const int hole = region_buf_.at<std::uint8_t>(y, x);
+  if (hole == 0) return false;
+  frame = src_map_buf_.at<std::int16_t>(y, x);
+  if (frame == kUnseen && capture_index_ >= 0) {
+    // As core/texture colours an unseen face: the nearest visible body texel
+    // of the capture frame along 8 directions, never the occluder.
+    static constexpr int kDirs[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
+    for (int r = 1; r <= kUnseenSearchPx; ++r)
+      for (const auto& d : kDirs)
+        if (body_texel(hole, x + d[0] * r, y + d[1] * r)) {
+          frame = capture_index_;
+          fx = static_cast<float>(x + d[0] * r);
+          fy = static_cast<float>(y + d[1] * r);
+          return true;
+        }
+    return false;
+  }
+  if (frame < 0) return false;
+  motion(hole, frame).apply(static_cast<float>(x), static_cast<float>(y), fx, fy);
   return true;
 }
 
@@ -631,6 +722,8 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   TrackStats stats;
   stats.rule_used = params.rule;
   n_faces_ = n_vertices_ = n_holes_ = 0;
+  regions_ready_ = false;
+  capture_index_ = -1;
   if (mesh.n_faces() > max_faces_)
     return fail(Errc::LimitExceeded, "track: mesh of " + std::to_string(mesh.n_faces()) +
                                          " faces exceeds core.limits.max_triangles");
@@ -694,6 +787,8 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     vpx_[vi] = OpenMesh::Vec2f(u, v);
   }
   build_footprints(mesh, frames, params, stats);
+  header(region_buf_, width_, height_).setTo(0);
+  header(src_map_buf_, width_, height_).setTo(kVisible);
 
   // Earlier usable frames, and whether any has depth.
   int earlier = 0;
@@ -717,6 +812,8 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   stats.rule_used = rule;
 
   build_pyramid(capture, 0, params);
+  regions_ready_ = true;  // pick_features() builds them
+  capture_index_ = c;
   capture_depth_ = static_cast<std::size_t>(c) < frames.depths.size() ? frames.depths[static_cast<std::size_t>(c)]
                                                                     : DepthView{};
   pick_features(mesh, params);
@@ -819,10 +916,12 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
             }
           }
         }
-      } else if (rule != SourceRule::Visibility) {
-        stats.warnings |= kTrackFeaturesLost;
-        hole_done_[h] = 1;
-        continue;
+      } else {
+        if (ht.features > 0) stats.warnings |= kTrackFeaturesLost;
+        if (rule != SourceRule::Visibility) {
+          hole_done_[h] = 1;
+          continue;
+        }
       }
       if (source_here) {
         ht.source_frame = k;
@@ -842,6 +941,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
         // Done when every face is seen and the onset is known, or a few
         // frames past the scout's frame (older frames rarely see more).
         const bool onset_known = ht.onset_frame >= 0 || ht.features_alive == 0 || ht.features == 0;
+        left = update_region(hole, k, depth, params) > 0 || left;
         if ((!left && onset_known) || (ht.scout_frame >= 0 && k <= ht.scout_frame - 3)) hole_done_[h] = 1;
       }
     }
@@ -860,6 +960,22 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
       if (src >= 0) ff = static_cast<std::int16_t>(src);
     }
     if (ff == kUnseen) ++holes_[static_cast<std::size_t>(hole - 1)].faces_unseen;
+  }
+  // The region maps: one frame per hole (Scout, Displacement), or the scout's
+  // frame for pixels no depth saw (Visibility).
+  for (std::size_t h = 0; h < n_holes_; ++h) {
+    const int hole = static_cast<int>(h + 1);
+    const int fill = rule != SourceRule::Visibility ? holes_[h].source_frame
+                     : params.unseen_from_scout    ? holes_[h].scout_frame
+                                                   : -1;
+    if (fill < 0) continue;
+    const cv::Rect r = region_roi_[h];
+    for (int y = r.y; y < r.y + r.height; ++y) {
+      const std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y);
+      std::int16_t* src = src_map_buf_.ptr<std::int16_t>(y);
+      for (int x = r.x; x < r.x + r.width; ++x)
+        if (reg[x] == hole && src[x] == kUnseen) src[x] = static_cast<std::int16_t>(fill);
+    }
   }
   stats.unseen_faces = stats.recovered_faces = 0;
   for (std::size_t h = 0; h < n_holes_; ++h) {

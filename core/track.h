@@ -144,7 +144,10 @@ struct TrackParams {
   // or to the hole, within part_search_px of the hole.
   double part_margin_m = 0.04;
   int part_search_px = 100;
-  bool unseen_from_scout = true;        // Visibility: faces no depth saw take the scout's source frame
+  // Visibility: faces no depth saw take the scout's source frame instead of
+  // the colour around them. Off: measured worse on synth (the scout's onset
+  // comes late when the arm eases in, and its frame still shows the arm).
+  bool unseen_from_scout = false;
   bool compensate_sway = true;          // map recovered UVs through the body's motion
   SwayModel sway_model = SwayModel::Affine;  // a turning torso foreshortens: affine fits it better
   int min_sway_features = 6;            // below: median translation; below 3: identity
@@ -214,6 +217,15 @@ class Tracker {
   // `hole`'s depth, away from every occluding part (after a run() that found
   // holes and had the capture colour).
   bool body_texel(int hole, int x, int y) const noexcept;
+  // The recovery rule at one capture-frame colour pixel (x, y) of a hidden
+  // region (a hole's footprint or the surface behind its occluding part):
+  // true with the source frame and the pixel there that shows its surface;
+  // where no frame saw it, the capture frame and the nearest visible body
+  // texel (as core/texture colours unseen faces); false outside every region
+  // (frame = -1) or where not even that was found (-2).
+  // What core/texture_metrics measures at ground-truth hidden pixels, so the
+  // figure does not depend on how much of the hole the geometry filled.
+  bool recovered_pixel(int x, int y, int& frame, float& fx, float& fy) const noexcept;
   // Colour-frame projection of every vertex (capture geometry), by idx().
   std::span<const OpenMesh::Vec2f> vertex_color_px() const noexcept { return {vpx_.data(), n_vertices_}; }
 
@@ -225,6 +237,9 @@ class Tracker {
   bool build_pyramid(const ColorView& color, int slot, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
+  bool point_seen(float cu, float cv_, double z_m, const Affine2& a, DepthView depth,
+                  const TrackParams& params) const noexcept;
+  int update_region(int hole, int frame, DepthView depth, const TrackParams& params);
   bool face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
                  const TrackParams& params) const noexcept;
   float footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept;
@@ -275,6 +290,13 @@ class Tracker {
   // kPartSamples of its pixels (for its extent along a direction).
   static constexpr int kPartSamples = 256;
   cv::Mat part_buf_;
+  // Hidden regions per capture pixel: hole id (0 = none), source frame (-1 /
+  // -2 as face_frame()), hidden depth (metres).
+  cv::Mat region_buf_, src_map_buf_, zhid_buf_;
+  std::vector<cv::Rect> region_roi_;
+  bool regions_ready_ = false;
+  int capture_index_ = -1;
+  static constexpr int kUnseenSearchPx = 80;  // as TextureParams::unseen_search_px
   std::vector<int> queue_;
   std::vector<cv::Point2f> part_pts_;
   std::vector<int> part_n_;

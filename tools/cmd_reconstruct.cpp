@@ -12,6 +12,7 @@
 #include "core/reconstructor.h"
 #include "core/recording.h"
 #include "core/scan_json.h"
+#include "core/texture_metrics.h"
 #include "tools/commands.h"
 #include "tools/synth/truth.h"
 
@@ -26,12 +27,13 @@ void usage(std::FILE* out) {
                "\n"
                "Models the capture frame of RECORDING (a recording directory: recording.json,\n"
                "depth/, color/) and writes OUTDIR/model.obj, model.mtl, texture_0.png and\n"
-               "scan.json. OUTDIR is written as OUTDIR.partial and renamed when complete, so\n"
+               "scan.json (and texture_1.png ... for recovered regions, preview.png). OUTDIR is written as OUTDIR.partial and renamed when complete, so\n"
                "an existing OUTDIR is replaced whole or not at all.\n"
                "\n"
                "  -o OUTDIR            output directory\n"
                "  --evaluate TRUTHDIR  print the quality table against ground truth (the truth/\n"
-               "                       directory that `boothscan synth` writes)\n"
+               "                       directory that `boothscan synth` writes), geometry and\n"
+               "                       texture (onset per occluder, recovered and visible colour)\n"
                "  --no-fill            leave the holes behind occluders open (for measurement)\n"
                "\n"
                "exit codes: 0 ok, 1 failure (message on stderr), 2 bad command line\n");
@@ -196,6 +198,14 @@ int run_reconstruct(std::span<char*> args) {
               "in view\n",
               recording_dir.c_str(), out_dir.c_str(), stats.vertices, stats.faces, stats.curtain_edges,
               stats.holes_filled, stats.holes, stats.people_found);
+  const core::TextureRecoveryStats& tex = stats.texture;
+  if (tex.recovered)
+    std::printf("texture: %d hidden regions, %d faces from earlier frames (%s), %d unseen; %d textures\n",
+                tex.regions, tex.recovered_faces, core::source_rule_name(tex.rule_used), tex.unseen_faces,
+                tex.materials);
+  else
+    std::printf("texture: hidden surface not recovered: %s\n", tex.note);
+  if (params.write_preview) std::printf("preview: %s (%.2f ms)\n", (out_dir / "preview.png").c_str(), stats.preview_ms);
   std::printf("timings (ms):");
   for (std::size_t i = 0; i < core::kStageCount; ++i)
     std::printf(" %s %.2f", core::stage_name(static_cast<core::Stage>(i)), stats.timings.ms[i]);
@@ -206,7 +216,11 @@ int run_reconstruct(std::span<char*> args) {
     if (!truth) return failed(truth.error());
     auto report = core::evaluate_mesh(*model->mesh, truth->view());
     if (!report) return failed(report.error());
-    const core::QualityColumn column{"boothscan", *report};
+    core::QualityColumn column{"boothscan", *report, {}};
+    auto texture = core::evaluate_scan_texture(*model->mesh, model->texturing, *model->track, color_views,
+                                               truth->texture_view());
+    if (!texture) return failed(texture.error());
+    column.texture = *texture;
     core::print_quality_table(stdout, std::span(&column, 1));
   }
   return kExitOk;

@@ -4,13 +4,17 @@
 // the synth ground truth. The targets of the issue are asserted here; the
 // figures are printed.
 //
-// Recovered-region colour error: over the ground-truth hidden pixels (an
-// occluder in front of body in the truth, away from label edges) that a
-// recovered face covers (core/texture_metrics.h) — so it measures the texture,
-// not how much of the hole the geometry filled; the share covered is printed.
+// Recovered-region colour error (core/texture_metrics.h evaluate_recovery): at
+// every ground-truth hidden pixel (an occluder in front of body in the truth,
+// away from label edges) the colour the recovery rule gives there (source
+// frame, sway-mapped pixel), against the true hidden colour — so it measures
+// the texture recovery, not how much of the hole the geometry filled. How
+// many of those pixels the model's recovered faces cover is printed beside.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <iterator>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -32,6 +36,7 @@ struct Measured {
   // Per truth occluder: the onset of its largest region (-2 = no region).
   std::vector<int> onset_found;
   std::vector<int> onset_truth;
+  int faces_covered_px = 0;  // ground-truth hidden pixels a recovered face of the model covers
 };
 
 Measured measure(const TextureCase& c) {
@@ -45,7 +50,15 @@ Measured measure(const TextureCase& c) {
   const TextureTruth truth = rec.truth();
   auto q = evaluate_texture(*model->mesh, model->texturing, truth);
   EXPECT_TRUE(q.has_value()) << (q ? "" : q.error().message);
-  if (q) m.quality = *q;
+  auto recovered = evaluate_recovery(*model->track, rec.colors, truth);
+  EXPECT_TRUE(recovered.has_value()) << (recovered ? "" : recovered.error().message);
+  if (q && recovered) {
+    m.quality = *recovered;
+    m.faces_covered_px = q->recovered_px;
+    std::copy(std::begin(q->visible_mae), std::end(q->visible_mae), std::begin(m.quality.visible_mae));
+    m.quality.visible_mae_mean = q->visible_mae_mean;
+    m.quality.visible_px = q->visible_px;
+  }
   m.onset_truth.assign(truth.onset_frames.begin(), truth.onset_frames.end());
   m.onset_found.assign(m.onset_truth.size(), -2);
   std::vector<int> best_faces(m.onset_truth.size(), 0);
@@ -57,11 +70,11 @@ Measured measure(const TextureCase& c) {
       m.onset_found[static_cast<std::size_t>(o)] = r.onset_frame;
     }
   }
-  std::printf("%-11s sway=%d rule=%-10s rec_mae=%5.2f occ_like=%5.2f%% vis_mae=%4.2f covered=%d/%d px "
+  std::printf("%-11s sway=%d rule=%-10s rec_mae=%5.2f occ_like=%5.2f%% vis_mae=%4.2f recovered=%d/%d px (faces cover %d) "
               "textures=%d track=%.2f ms texture=%.2f ms |",
               test::case_name(c).c_str(), c.sway, source_rule_name(m.stats.texture.rule_used),
               m.quality.recovered_mae_mean, 100 * m.quality.occluder_like_fraction, m.quality.visible_mae_mean,
-              m.quality.recovered_px, m.quality.hidden_truth_px, m.stats.texture.materials,
+              m.quality.recovered_px, m.quality.hidden_truth_px, m.faces_covered_px, m.stats.texture.materials,
               m.stats.timings[Stage::Track], m.stats.timings[Stage::Texture]);
   for (std::size_t o = 0; o < m.onset_truth.size(); ++o)
     std::printf(" occluder %zu onset %d (truth %d);", o, m.onset_found[o], m.onset_truth[o]);
@@ -79,7 +92,9 @@ TEST_P(TextureRecovery, MeetsTheColourAndOnsetTargets) {
   const Measured m = measure(c);
   const std::string name = test::case_name(c) + (c.sway ? " with sway" : "");
   EXPECT_TRUE(m.stats.texture.recovered) << name << ": nothing recovered (" << m.stats.texture.note << ")";
-  ASSERT_GT(m.quality.recovered_px, 0) << name << ": no ground-truth hidden pixel is covered by a recovered face";
+  ASSERT_GT(m.quality.recovered_px, m.quality.hidden_truth_px / 2)
+      << name << ": the recovery gave a colour to " << m.quality.recovered_px << " of "
+      << m.quality.hidden_truth_px << " ground-truth hidden pixels, expected most";
   EXPECT_LE(m.quality.recovered_mae_mean, 10.0)
       << name << ": recovered-region colour error, expected <= 10/255, got " << m.quality.recovered_mae_mean;
   EXPECT_LT(m.quality.occluder_like_fraction, 0.02)
