@@ -53,7 +53,7 @@ if [ -x "$daemon" ]; then
   if [ -f "$scan/preview.png" ]; then
     echo "demo: preview at $scan/preview.png"
   else
-    echo "demo: no preview.png yet (the preview stage is not wired into scans)"
+    echo "demo: no preview.png in the scan (the scan writer did not write one)"
   fi
   # scan.json is pretty-printed: the timings are the lines of its "timings_ms" object.
   echo "demo: timings (ms): $(sed -n '/"timings_ms"/,/}/p' "$scan/scan.json" | sed '1d;$d' | tr -d ' \n')"
