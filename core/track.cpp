@@ -220,6 +220,10 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   corners_.reserve(static_cast<std::size_t>(std::max(kMaxHoleFeatures, kMaxBorderFeatures)) + 8);
   part_pts_.assign(max_holes_ * kPartSamples, {});
   part_n_.assign(max_holes_, 0);
+  left_at_.assign(max_holes_ * max_frames_, -1);
+  stable_.assign(max_holes_, 0);
+  prev_left_.assign(max_holes_, 0);
+  oldest_.assign(max_holes_, -1);
   scratch_x_.assign(std::max({max_vertices_, nf, nb}), 0);
   scratch_y_.assign(std::max({max_vertices_, nf, nb}), 0);
 }
@@ -754,6 +758,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
       ++stats.unseen_faces;
     }
   std::fill_n(motion_valid_.begin(), max_holes_ * max_frames_, 0);
+  std::fill_n(left_at_.begin(), max_holes_ * max_frames_, -1);
   for (std::size_t k = 0; k < n_holes_; ++k) holes_[k] = HoleTrack{static_cast<int>(k + 1)};
   stats.holes = static_cast<int>(n_holes_);
 
@@ -839,6 +844,11 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   std::copy_n(feat_capture_.begin(), total_feat, feat_prev_.begin());
   std::copy_n(feat_capture_.begin(), total_feat, feat_at_.begin() + static_cast<std::ptrdiff_t>(c) * total_feat);
 
+  for (std::size_t h = 0; h < n_holes_; ++h) {
+    stable_[h] = 0;
+    prev_left_[h] = -100;
+    oldest_[h] = -1;
+  }
   int n_processed = 0;
   processed_[static_cast<std::size_t>(n_processed++)] = c;
   int next_slot = 0;  // pyramid of the frame after k (initially the capture frame)
@@ -938,11 +948,16 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
           if (face_seen(mesh, fh, hole, k, depth, params)) ff = static_cast<std::int16_t>(k);
           else left = true;
         }
-        // Done when every face is seen and the onset is known, or a few
-        // frames past the scout's frame (older frames rarely see more).
-        const bool onset_known = ht.onset_frame >= 0 || ht.features_alive == 0 || ht.features == 0;
-        left = update_region(hole, k, depth, params) > 0 || left;
-        if ((!left && onset_known) || (ht.scout_frame >= 0 && k <= ht.scout_frame - 3)) hole_done_[h] = 1;
+        // Region pixels no frame from k on has seen: those frame k hides
+        // (plus, for good, those over no body at all). Done when every face
+        // and pixel is seen, or the count has not moved for a few frames
+        // (older frames show nothing new).
+        const int region_left = update_region(hole, k, depth, params);
+        left_at_[h * max_frames_ + static_cast<std::size_t>(k)] = region_left;
+        stable_[h] = std::abs(region_left - prev_left_[h]) <= 2 ? stable_[h] + 1 : 0;
+        prev_left_[h] = region_left;
+        oldest_[h] = k;
+        if ((!left && region_left == 0) || stable_[h] >= params.stable_frames) hole_done_[h] = 1;
       }
     }
     next_slot = slot;
@@ -961,6 +976,25 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     }
     if (ff == kUnseen) ++holes_[static_cast<std::size_t>(hole - 1)].faces_unseen;
   }
+  // Visibility's onset, as the synth truth counts it: the earliest frame
+  // hiding onset_min_px region pixels that only older frames show.
+  if (rule == SourceRule::Visibility)
+    for (std::size_t h = 0; h < n_holes_; ++h) {
+      if (oldest_[h] < 0) continue;
+      const int final_left = left_at_[h * max_frames_ + static_cast<std::size_t>(oldest_[h])];
+      int onset = -1;
+      for (int i = n_processed - 1; i >= 1; --i) {
+        const int k = processed_[static_cast<std::size_t>(i)];
+        if (k < oldest_[h] || left_at_[h * max_frames_ + static_cast<std::size_t>(k)] < 0) continue;
+        if (left_at_[h * max_frames_ + static_cast<std::size_t>(k)] - final_left >= params.onset_min_px) {
+          onset = k;
+          break;
+        }
+      }
+      // Hidden already in the oldest frame looked at: no onset within the sequence seen.
+      if (onset >= 0 && onset > oldest_[h]) holes_[h].onset_frame = onset;
+      else holes_[h].onset_frame = -1;
+    }
   // The region maps: one frame per hole (Scout, Displacement), or the scout's
   // frame for pixels no depth saw (Visibility).
   for (std::size_t h = 0; h < n_holes_; ++h) {

@@ -26,11 +26,14 @@
 //    source frame (the paper's "frame previous to the occlusion frame").
 //    Scanning forward from frame 0 would stop at once when the resting hand
 //    is already next to the hip.
-// SourceRule::Visibility is the alternative where every frame has depth: a
-// hidden face is seen in frame k when frame k's depth at the projection of
-// its corners and centroid (moved by the body's motion, below) agrees with the
-// face's depth within visible_tolerance_m; each face takes the latest frame
-// that saw it. SourceRule::Displacement needs no depth: the latest frame in
+// SourceRule::Visibility (the default) where every frame has depth: a hidden
+// face is seen in frame k when frame k's depth around the projection of its
+// corners and centroid (moved by the body's motion, below) is nowhere nearer
+// than the face by visible_near_m nor farther by visible_far_m; each face
+// takes the latest frame that saw it. The same test runs per pixel over the
+// hole's region (its footprint and the surface behind its occluding part):
+// recovered_pixel() gives it, and the onset is the earliest frame hiding
+// onset_min_px region pixels that only older frames show. SourceRule::Displacement needs no depth: the latest frame in
 // which the tracked part has moved off its own capture footprint.
 //
 // Sway: between a source frame and the capture frame the body drifts. For each
@@ -148,6 +151,11 @@ struct TrackParams {
   // the colour around them. Off: measured worse on synth (the scout's onset
   // comes late when the arm eases in, and its frame still shows the arm).
   bool unseen_from_scout = false;
+  // Visibility: the onset is the earliest frame that hides this many region
+  // pixels only older frames show (the synth truth's definition, per region);
+  // a region is done when its unseen count stays put for stable_frames frames.
+  int onset_min_px = 20;
+  int stable_frames = 4;
   bool compensate_sway = true;          // map recovered UVs through the body's motion
   SwayModel sway_model = SwayModel::Affine;  // a turning torso foreshortens: affine fits it better
   int min_sway_features = 6;            // below: median translation; below 3: identity
@@ -296,6 +304,8 @@ class Tracker {
   std::vector<cv::Rect> region_roi_;
   bool regions_ready_ = false;
   int capture_index_ = -1;
+  std::vector<int> left_at_;               // unseen region pixels per (hole, frame), -1 = not looked at
+  std::vector<int> stable_, prev_left_, oldest_;
   static constexpr int kUnseenSearchPx = 80;  // as TextureParams::unseen_search_px
   std::vector<int> queue_;
   std::vector<cv::Point2f> part_pts_;
