@@ -5,11 +5,14 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/mesh.h"
+#include "core/metrics.h"
 #include "core/obj_writer.h"
+#include "core/track.h"
 
 namespace boothscan::core {
 
@@ -22,14 +25,23 @@ struct TextureTruth {
   GreyView labels;           // part per pixel, 0 = not the person
   GreyView hidden_labels;    // labels of the render without the occluders
   std::uint64_t occluder_labels = 0;  // bit i: label i is an occluding part
+  // Optional, per occluder o: its parts (bit i = label i) and the first frame
+  // it hides the body (-1 = never). For the onset check.
+  std::span<const std::uint64_t> occluder_parts;
+  std::span<const int> onset_frames;
 };
 
 struct TextureQuality {
-  // Recovered region: pixels covered by a hole >= 1 face where the truth has
-  // an occluder in front of body. Mean absolute error per channel (B, G, R)
-  // and their mean, 8-bit levels.
+  // Recovered region: ground-truth hidden pixels (the truth has an occluder
+  // in front of body there, at least edge_margin_px from a label change) that
+  // a recovered (hole >= 1) face covers; the texel its UVs give is compared to
+  // the true hidden colour. Mean absolute error per channel (B, G, R) and
+  // their mean, 8-bit levels. Pixels of the hidden truth no recovered face
+  // covers are counted in hidden_truth_px, not in the error: the figure
+  // measures the texture, not how much of the hole the geometry filled.
   double recovered_mae[3]{}, recovered_mae_mean = 0;
   int recovered_px = 0;
+  int hidden_truth_px = 0;      // all ground-truth hidden pixels (the coverage denominator)
   // Share of recovered texels closer (L1) to the occluder's colour than to the
   // true hidden colour, over pixels where those two differ by more than
   // distinct_l1 (elsewhere "closer" means nothing).
@@ -49,6 +61,29 @@ struct TextureMetricsParams {
 // every face's texture (bilinear) at its interpolated UV. Errors: InvalidInput
 // (missing truth images, sizes disagreeing with the intrinsics, texturing spans
 // shorter than the faces).
+// The recovered region measured independently of the geometry: at every
+// ground-truth hidden pixel (as in evaluate_texture) the colour the recovery
+// rule of the last `track.run()` gives there (Tracker::recovered_pixel: the
+// source frame's colour, bilinear, at the sway-mapped pixel) against the true
+// hidden colour. Fills recovered_*, occluder_like_fraction, distinct_px,
+// recovered_px (pixels the rule gave a colour) and hidden_truth_px of the
+// result; the visible fields stay 0. The colour frames are registered to the
+// truth's grid. Errors: InvalidInput (missing truth images).
+Result<TextureQuality> evaluate_recovery(const Tracker& track, std::span<const ColorView> colors,
+                                         const TextureTruth& truth, const TextureMetricsParams& params = {});
+
+// The truth occluder (index into truth.occluder_parts) in front of hidden
+// region `hole` of `mesh`: the one whose parts the truth labels show at most
+// of the region's face centroids; -1 when none.
+int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth);
+
+// Everything --evaluate prints: the visible colour error of the model
+// (evaluate_texture), the recovered region by the recovery rule
+// (evaluate_recovery), and per truth occluder the onset of its largest region
+// (track.holes(), matched by truth_occluder_of_region) against the truth's.
+Result<TextureReport> evaluate_scan_texture(const Mesh& mesh, const MeshTexturing& texturing, const Tracker& track,
+                                            std::span<const ColorView> colors, const TextureTruth& truth);
+
 Result<TextureQuality> evaluate_texture(const Mesh& mesh, const MeshTexturing& texturing, const TextureTruth& truth,
                                         const TextureMetricsParams& params = {});
 

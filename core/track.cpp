@@ -27,6 +27,15 @@ const char* track_warning_text(TrackWarning bit) noexcept {
   return "unknown warning";
 }
 
+const char* source_rule_name(SourceRule rule) noexcept {
+  switch (rule) {
+    case SourceRule::Scout: return "scout";
+    case SourceRule::Visibility: return "visibility";
+    case SourceRule::Displacement: return "displacement";
+  }
+  return "unknown";
+}
+
 CameraModel::CameraModel(const FrameSequence& frames)
     : depth_(frames.depth_intrinsics),
       color_(frames.registration.registered ? frames.depth_intrinsics : frames.color_intrinsics),
@@ -170,6 +179,12 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   tmp_buf_.create(h, w, CV_8U);
   inner_buf_.create(h, w, CV_8U);
   zvis_buf_.create(h, w, CV_32F);
+  part_buf_.create(h, w, CV_8U);
+  region_buf_.create(h, w, CV_8U);
+  src_map_buf_.create(h, w, CV_16S);
+  zhid_buf_.create(h, w, CV_32F);
+  region_roi_.assign(max_holes_, cv::Rect());
+  queue_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
   for (auto& p : pyramid_) p.reserve(16);
   face_frame_.assign(max_faces_, kVisible);
   vpx_.assign(max_vertices_, OpenMesh::Vec2f(0, 0));
@@ -203,6 +218,12 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   fit_src_.assign(nb, {});
   fit_dst_.assign(nb, {});
   corners_.reserve(static_cast<std::size_t>(std::max(kMaxHoleFeatures, kMaxBorderFeatures)) + 8);
+  part_pts_.assign(max_holes_ * kPartSamples, {});
+  part_n_.assign(max_holes_, 0);
+  left_at_.assign(max_holes_ * max_frames_, -1);
+  stable_.assign(max_holes_, 0);
+  prev_left_.assign(max_holes_, 0);
+  oldest_.assign(max_holes_, -1);
   scratch_x_.assign(std::max({max_vertices_, nf, nb}), 0);
   scratch_y_.assign(std::max({max_vertices_, nf, nb}), 0);
 }
@@ -232,6 +253,8 @@ bool Tracker::build_footprints(const Mesh& mesh, const FrameSequence& frames, co
   cv::Mat zvis = header(zvis_buf_, width_, height_);
   hole_map.setTo(0);
   zvis.setTo(std::numeric_limits<float>::max());
+  cv::Mat zhid = header(zhid_buf_, width_, height_);
+  zhid.setTo(0);
   for (std::size_t k = 0; k < n_holes_; ++k) {
     holes_[k] = HoleTrack{};
     holes_[k].hole = static_cast<int>(k + 1);
@@ -258,8 +281,11 @@ bool Tracker::build_footprints(const Mesh& mesh, const FrameSequence& frames, co
       ++h.faces;
       const auto value = static_cast<std::uint8_t>(std::min(hole, 255));
       raster_triangle(xs[0], ys[0], xs[1], ys[1], xs[2], ys[2], width_, height_,
-                      [&](int x, int y, float, float, float) {
+                      [&](int x, int y, float b0, float b1, float b2) {
                         std::uint8_t& m = hole_map.at<std::uint8_t>(y, x);
+                        float& zh = zhid.at<float>(y, x);
+                        const float z = b0 * zs[0] + b1 * zs[1] + b2 * zs[2];
+                        if (zh == 0 || z < zh) zh = z;
                         if (m == 0) {
                           m = value;
                           ++h.footprint_px;
@@ -345,6 +371,7 @@ bool Tracker::body_texel(int hole, int x, int y) const noexcept {
   if (hole < 1 || static_cast<std::size_t>(hole) > n_holes_ || x < 0 || y < 0 || x >= width_ || y >= height_)
     return false;
   if (inner_buf_.at<std::uint8_t>(y, x)) return false;
+  if (regions_ready_ && region_buf_.at<std::uint8_t>(y, x)) return false;  // hidden, or an occluding part
   const float z = zvis_buf_.at<float>(y, x);
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   return z >= hole_zmin_[k] - 0.05f && z <= hole_zmax_[k] + 0.10f;
@@ -358,7 +385,67 @@ bool Tracker::build_pyramid(const ColorView& color, int slot, const TrackParams&
   return true;
 }
 
-void Tracker::pick_features(const TrackParams& params) {
+// The occluding part in front of hole k, as a mask in part_buf_(roi): the
+// capture depth nearer than the hidden surface by part_margin_m, flooded from
+// the part's curtain vertices (occluder id) and from the hole's own footprint
+// where something is in front of it. Returns its pixel count (0 without
+// capture depth). Why not the hole's footprint alone: the filled patch may be
+// a sliver along the part's edge, too thin for a feature, while the part
+// itself (a forearm) is wide.
+int Tracker::build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, const TrackParams& params) {
+  cv::Mat part = part_buf_(roi);
+  part.setTo(0);
+  if (capture_depth_.empty()) return 0;
+  const cv::Mat hole_map = header(hole_map_buf_, width_, height_);
+  const double near_mm = std::max(1.0, (hole_zmin_[k] - 0.8) * 1000.0);
+  const double far_mm = (hole_zmin_[k] - params.part_margin_m) * 1000.0;
+  auto in_front = [&](int x, int y) {
+    float du, dv;
+    camera_.color_to_depth(static_cast<float>(x), static_cast<float>(y), hole_zmed_[k], du, dv);
+    const int ix = static_cast<int>(std::lround(du)), iy = static_cast<int>(std::lround(dv));
+    if (ix < 0 || iy < 0 || ix >= capture_depth_.width || iy >= capture_depth_.height) return false;
+    const double d = capture_depth_.at(ix, iy);
+    return d > near_mm && d < far_mm;
+  };
+  std::size_t head = 0, tail = 0;
+  auto push = [&](int x, int y) {
+    if (!roi.contains(cv::Point(x, y))) return;
+    std::uint8_t& m = part.at<std::uint8_t>(y - roi.y, x - roi.x);
+    if (m || !in_front(x, y)) return;
+    m = 255;
+    queue_[tail++] = y * width_ + x;
+  };
+  const int occ = holes_[k].occluder;
+  if (occ > 0)
+    for (auto vh : mesh.vertices()) {
+      const auto vi = static_cast<std::size_t>(vh.idx());
+      if (mesh.data(vh).occluder != occ || !vok_[vi]) continue;
+      push(static_cast<int>(std::lround(vpx_[vi][0])), static_cast<int>(std::lround(vpx_[vi][1])));
+    }
+  const cv::Rect fp = hole_roi_[k];
+  for (int y = fp.y; y < fp.y + fp.height; ++y)
+    for (int x = fp.x; x < fp.x + fp.width; ++x)
+      if (hole_map.at<std::uint8_t>(y, x) == k + 1) push(x, y);
+  while (head < tail) {
+    const int p = queue_[head++];
+    const int x = p % width_, y = p / width_;
+    push(x + 1, y);
+    push(x - 1, y);
+    push(x, y + 1);
+    push(x, y - 1);
+  }
+  const int n = static_cast<int>(tail);
+  const int stride = std::max(1, (n + kPartSamples - 1) / kPartSamples);
+  int m = 0;
+  for (int i = 0; i < n && m < kPartSamples; i += stride)
+    part_pts_[k * kPartSamples + static_cast<std::size_t>(m++)] =
+        cv::Point2f(static_cast<float>(queue_[static_cast<std::size_t>(i)] % width_),
+                    static_cast<float>(queue_[static_cast<std::size_t>(i)] / width_));
+  part_n_[k] = m;
+  return n;
+}
+
+void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
   cv::Mat hole_map = header(hole_map_buf_, width_, height_);
   cv::Mat grey = header(grey_buf_[0], width_, height_);
   cv::Mat zvis = header(zvis_buf_, width_, height_);
@@ -372,12 +459,50 @@ void Tracker::pick_features(const TrackParams& params) {
   for (std::size_t k = 0; k < n_holes_; ++k) {
     feat_start_[k] = nf;
     border_start_[k] = nb;
+    part_n_[k] = 0;
     const cv::Rect fp = hole_roi_[k];
     if (fp.area() == 0) continue;
-    const int pad = params.ring_outer_px + 2;
+    const int pad = std::max(params.ring_outer_px + 2, params.part_search_px);
     const cv::Rect roi = cv::Rect(fp.x - pad, fp.y - pad, fp.width + 2 * pad, fp.height + 2 * pad) & image;
-    cv::Mat mask = mask_buf_(roi), eroded = tmp_buf_(roi), ring = ring_buf_(roi);
+    cv::Mat mask = mask_buf_(roi), eroded = tmp_buf_(roi), ring = ring_buf_(roi), part = part_buf_(roi);
     cv::compare(hole_map(roi), cv::Scalar(static_cast<double>(k + 1)), mask, cv::CMP_EQ);
+    // Features on the occluding part; on the hole's footprint when the part
+    // cannot be found (no capture depth) or is tiny.
+    const int part_px = build_part(mesh, k, roi, params);
+    if (part_px >= 50) cv::bitwise_or(mask, part, mask);
+    else part_n_[k] = 0;
+    // The hidden region: the hole's footprint and the surface behind its
+    // part, at the filled patch's depth where it has one, else the hole's
+    // median depth.
+    {
+      int x0 = roi.x + roi.width, y0 = roi.y + roi.height, x1 = roi.x - 1, y1 = roi.y - 1;
+      for (int y = 0; y < roi.height; ++y) {
+        const std::uint8_t* mk = mask.ptr<std::uint8_t>(y);
+        std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y + roi.y) + roi.x;
+        std::int16_t* src = src_map_buf_.ptr<std::int16_t>(y + roi.y) + roi.x;
+        float* zh = zhid_buf_.ptr<float>(y + roi.y) + roi.x;
+        for (int x = 0; x < roi.width; ++x) {
+          if (!mk[x] || reg[x]) continue;
+          reg[x] = static_cast<std::uint8_t>(k + 1);
+          src[x] = kUnseen;
+          if (zh[x] == 0) zh[x] = hole_zmed_[k];
+          // Behind an occluding pixel the surface is at least part_margin_m
+          // farther than the occluder: a spurious or nearer patch must not
+          // make the occluder itself pass as the hidden surface.
+          if (part.ptr<std::uint8_t>(y)[x] && !capture_depth_.empty()) {
+            float du, dv;
+            camera_.color_to_depth(static_cast<float>(x + roi.x), static_cast<float>(y + roi.y), zh[x], du, dv);
+            const int ix = static_cast<int>(std::lround(du)), iy = static_cast<int>(std::lround(dv));
+            if (ix >= 0 && iy >= 0 && ix < capture_depth_.width && iy < capture_depth_.height &&
+                capture_depth_.at(ix, iy) != 0)
+              zh[x] = std::max(zh[x], static_cast<float>(capture_depth_.at(ix, iy) / 1000.0 + params.part_margin_m + 0.02));
+          }
+          x0 = std::min(x0, x + roi.x), x1 = std::max(x1, x + roi.x);
+          y0 = std::min(y0, y + roi.y), y1 = std::max(y1, y + roi.y);
+        }
+      }
+      region_roi_[k] = x1 >= x0 ? cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1) : cv::Rect();
+    }
     cv::erode(mask, eroded, erode_kernel_);
     cv::goodFeaturesToTrack(grey(roi), corners_, max_feat, params.feature_quality, params.feature_min_distance_px,
                             eroded);
@@ -388,16 +513,18 @@ void Tracker::pick_features(const TrackParams& params) {
     }
     holes_[k].features = nf - feat_start_[k];
 
-    // The body ring: near the footprint, off every occluding part, at the
-    // hidden surface's depth (not the arm in front, not the wall behind).
+    // The body ring: near the part and the hole, off every occluding part, at
+    // the hidden surface's depth (not the arm in front, not the wall behind).
     cv::dilate(mask, ring, ring_outer_kernel_);
+    cv::dilate(mask, eroded, ring_inner_kernel_);
     const float znear = hole_zmin_[k] - 0.05f, zfar = hole_zmax_[k] + 0.10f;
     for (int y = 0; y < roi.height; ++y) {
       std::uint8_t* r = ring.ptr<std::uint8_t>(y);
+      const std::uint8_t* near_part = eroded.ptr<std::uint8_t>(y);
       const std::uint8_t* in = inner.ptr<std::uint8_t>(y + roi.y) + roi.x;
       const float* z = zvis.ptr<float>(y + roi.y) + roi.x;
       for (int x = 0; x < roi.width; ++x)
-        if (r[x] && (in[x] || z[x] < znear || z[x] > zfar)) r[x] = 0;
+        if (r[x] && (near_part[x] || in[x] || z[x] < znear || z[x] > zfar)) r[x] = 0;
     }
     if (max_border > 0) {
       cv::goodFeaturesToTrack(grey(roi), corners_, max_border, params.feature_quality,
@@ -492,6 +619,27 @@ bool Tracker::on_body(DepthView depth, float u, float v, int hole) const noexcep
   return n >= 5;
 }
 
+bool Tracker::point_seen(float cu, float cv_, double z_m, const Affine2& a, DepthView depth,
+                         const TrackParams& params) const noexcept {
+  float mu, mv, du, dv;
+  a.apply(cu, cv_, mu, mv);
+  camera_.color_to_depth(mu, mv, z_m, du, dv);
+  const int px = static_cast<int>(std::lround(du)), py = static_cast<int>(std::lround(dv));
+  const double z_mm = z_m * 1000.0, near_mm = params.visible_near_m * 1000.0, far_mm = params.visible_far_m * 1000.0;
+  // Every measured pixel around it must agree: an occluder's edge next to
+  // the projection would put its colour into the texels.
+  int agree = 0;
+  for (int yy = py - 1; yy <= py + 1; ++yy)
+    for (int xx = px - 1; xx <= px + 1; ++xx) {
+      if (xx < 0 || yy < 0 || xx >= depth.width || yy >= depth.height) continue;
+      const std::uint16_t d = depth.at(xx, yy);
+      if (d == 0) continue;
+      if (d < z_mm - near_mm || d > z_mm + far_mm) return false;
+      ++agree;
+    }
+  return agree > 0;
+}
+
 bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
                         const TrackParams& params) const noexcept {
   const Affine2& a = motion(hole, frame);
@@ -505,32 +653,68 @@ bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int fra
   }
   if (n != 3) return false;
   pts[3] = c / 3.0;
-  const double tol_mm = params.visible_tolerance_m * 1000.0;
   for (const auto& x : pts) {
-    float du, dv, cu, cv_;
-    if (!camera_.to_depth(x, du, dv) || !camera_.to_color(x, cu, cv_)) return false;
-    float mu, mv;
-    a.apply(cu, cv_, mu, mv);
-    const int px = static_cast<int>(std::lround(du + (mu - cu))), py = static_cast<int>(std::lround(dv + (mv - cv_)));
-    const double z_mm = x[2] * 1000.0;
-    bool ok = false;
-    static constexpr int kOff[5][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-    for (const auto& o : kOff) {
-      const int xx = px + o[0], yy = py + o[1];
-      if (xx < 0 || yy < 0 || xx >= depth.width || yy >= depth.height) continue;
-      const std::uint16_t d = depth.at(xx, yy);
-      if (d == 0) continue;
-      ok = std::fabs(d - z_mm) <= tol_mm;
-      break;
-    }
-    if (!ok) return false;
+    float cu, cv_;
+    if (!camera_.to_color(x, cu, cv_) || !point_seen(cu, cv_, x[2], a, depth, params)) return false;
   }
+  return true;
+}
+
+int Tracker::update_region(int hole, int frame, DepthView depth, const TrackParams& params) {
+  const std::size_t k = static_cast<std::size_t>(hole - 1);
+  const cv::Rect r = region_roi_[k];
+  const Affine2& a = motion(hole, frame);
+  int left = 0;
+  for (int y = r.y; y < r.y + r.height; ++y) {
+    const std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y);
+    std::int16_t* src = src_map_buf_.ptr<std::int16_t>(y);
+    const float* z = zhid_buf_.ptr<float>(y);
+    for (int x = r.x; x < r.x + r.width; ++x) {
+      if (reg[x] != hole || src[x] != kUnseen) continue;
+      if (point_seen(static_cast<float>(x), static_cast<float>(y), z[x], a, depth, params))
+        src[x] = static_cast<std::int16_t>(frame);
+      else
+        ++left;
+    }
+  }
+  return left;
+}
+
+bool Tracker::recovered_pixel(int x, int y, int& frame, float& fx, float& fy) const noexcept {
+  frame = kVisible;
+  if (!regions_ready_ || x < 0 || y < 0 || x >= width_ || y >= height_ || n_holes_ == 0) return false;
+  const int hole = region_buf_.at<std::uint8_t>(y, x);
+  if (hole == 0) return false;
+  frame = src_map_buf_.at<std::int16_t>(y, x);
+  if (frame == kUnseen && capture_index_ >= 0) {
+    // As core/texture colours an unseen face: the nearest visible body texel
+    // of the capture frame along 8 directions, never the occluder.
+    static constexpr int kDirs[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
+    for (int r = 1; r <= kUnseenSearchPx; ++r)
+      for (const auto& d : kDirs)
+        if (body_texel(hole, x + d[0] * r, y + d[1] * r)) {
+          frame = capture_index_;
+          fx = static_cast<float>(x + d[0] * r);
+          fy = static_cast<float>(y + d[1] * r);
+          return true;
+        }
+    return false;
+  }
+  if (frame < 0) return false;
+  motion(hole, frame).apply(static_cast<float>(x), static_cast<float>(y), fx, fy);
   return true;
 }
 
 float Tracker::footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept {
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   float best = 0;
+  if (part_n_[k] > 0) {
+    for (int i = 0; i < part_n_[k]; ++i) {
+      const cv::Point2f& p = part_pts_[k * kPartSamples + static_cast<std::size_t>(i)];
+      best = std::max(best, (p.x - fx) * dx + (p.y - fy) * dy);
+    }
+    return best;
+  }
   for (int i = hole_vertex_start_[k + 1]; i < hole_vertex_start_[k + 2]; ++i) {
     const auto& p = vpx_[static_cast<std::size_t>(hole_vertices_[static_cast<std::size_t>(i)])];
     best = std::max(best, (p[0] - fx) * dx + (p[1] - fy) * dy);
@@ -542,6 +726,8 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   TrackStats stats;
   stats.rule_used = params.rule;
   n_faces_ = n_vertices_ = n_holes_ = 0;
+  regions_ready_ = false;
+  capture_index_ = -1;
   if (mesh.n_faces() > max_faces_)
     return fail(Errc::LimitExceeded, "track: mesh of " + std::to_string(mesh.n_faces()) +
                                          " faces exceeds core.limits.max_triangles");
@@ -572,6 +758,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
       ++stats.unseen_faces;
     }
   std::fill_n(motion_valid_.begin(), max_holes_ * max_frames_, 0);
+  std::fill_n(left_at_.begin(), max_holes_ * max_frames_, -1);
   for (std::size_t k = 0; k < n_holes_; ++k) holes_[k] = HoleTrack{static_cast<int>(k + 1)};
   stats.holes = static_cast<int>(n_holes_);
 
@@ -605,6 +792,8 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     vpx_[vi] = OpenMesh::Vec2f(u, v);
   }
   build_footprints(mesh, frames, params, stats);
+  header(region_buf_, width_, height_).setTo(0);
+  header(src_map_buf_, width_, height_).setTo(kVisible);
 
   // Earlier usable frames, and whether any has depth.
   int earlier = 0;
@@ -628,7 +817,11 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   stats.rule_used = rule;
 
   build_pyramid(capture, 0, params);
-  pick_features(params);
+  regions_ready_ = true;  // pick_features() builds them
+  capture_index_ = c;
+  capture_depth_ = static_cast<std::size_t>(c) < frames.depths.size() ? frames.depths[static_cast<std::size_t>(c)]
+                                                                    : DepthView{};
+  pick_features(mesh, params);
   const int total_feat = feat_start_[n_holes_];
   for (std::size_t k = 0; k < n_holes_; ++k) {
     hole_done_[k] = 0;
@@ -651,6 +844,11 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   std::copy_n(feat_capture_.begin(), total_feat, feat_prev_.begin());
   std::copy_n(feat_capture_.begin(), total_feat, feat_at_.begin() + static_cast<std::ptrdiff_t>(c) * total_feat);
 
+  for (std::size_t h = 0; h < n_holes_; ++h) {
+    stable_[h] = 0;
+    prev_left_[h] = -100;
+    oldest_[h] = -1;
+  }
   int n_processed = 0;
   processed_[static_cast<std::size_t>(n_processed++)] = c;
   int next_slot = 0;  // pyramid of the frame after k (initially the capture frame)
@@ -712,6 +910,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
             const float t = footprint_extent(hole, fc.x, fc.y, dx, dy) + static_cast<float>(params.scout_margin_px);
             if (!on_body(depth, f.x + t * dx, f.y + t * dy, hole)) {
               ht.onset_frame = processed_[static_cast<std::size_t>(n_processed - 2)];
+              ht.scout_frame = k;
               if (rule == SourceRule::Scout) source_here = true;
             }
           }
@@ -727,10 +926,12 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
             }
           }
         }
-      } else if (rule != SourceRule::Visibility) {
-        stats.warnings |= kTrackFeaturesLost;
-        hole_done_[h] = 1;
-        continue;
+      } else {
+        if (ht.features > 0) stats.warnings |= kTrackFeaturesLost;
+        if (rule != SourceRule::Visibility) {
+          hole_done_[h] = 1;
+          continue;
+        }
       }
       if (source_here) {
         ht.source_frame = k;
@@ -747,7 +948,16 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
           if (face_seen(mesh, fh, hole, k, depth, params)) ff = static_cast<std::int16_t>(k);
           else left = true;
         }
-        if (!left) hole_done_[h] = 1;
+        // Region pixels no frame from k on has seen: those frame k hides
+        // (plus, for good, those over no body at all). Done when every face
+        // and pixel is seen, or the count has not moved for a few frames
+        // (older frames show nothing new).
+        const int region_left = update_region(hole, k, depth, params);
+        left_at_[h * max_frames_ + static_cast<std::size_t>(k)] = region_left;
+        stable_[h] = std::abs(region_left - prev_left_[h]) <= 2 ? stable_[h] + 1 : 0;
+        prev_left_[h] = region_left;
+        oldest_[h] = k;
+        if ((!left && region_left == 0) || stable_[h] >= params.stable_frames) hole_done_[h] = 1;
       }
     }
     next_slot = slot;
@@ -760,8 +970,46 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     if (rule != SourceRule::Visibility) {
       const int src = holes_[static_cast<std::size_t>(hole - 1)].source_frame;
       if (src >= 0) ff = static_cast<std::int16_t>(src);
+    } else if (ff == kUnseen && params.unseen_from_scout) {
+      const int src = holes_[static_cast<std::size_t>(hole - 1)].scout_frame;
+      if (src >= 0) ff = static_cast<std::int16_t>(src);
     }
     if (ff == kUnseen) ++holes_[static_cast<std::size_t>(hole - 1)].faces_unseen;
+  }
+  // Visibility's onset, as the synth truth counts it: the earliest frame
+  // hiding onset_min_px region pixels that only older frames show.
+  if (rule == SourceRule::Visibility)
+    for (std::size_t h = 0; h < n_holes_; ++h) {
+      if (oldest_[h] < 0) continue;
+      const int final_left = left_at_[h * max_frames_ + static_cast<std::size_t>(oldest_[h])];
+      int onset = -1;
+      for (int i = n_processed - 1; i >= 1; --i) {
+        const int k = processed_[static_cast<std::size_t>(i)];
+        if (k < oldest_[h] || left_at_[h * max_frames_ + static_cast<std::size_t>(k)] < 0) continue;
+        if (left_at_[h * max_frames_ + static_cast<std::size_t>(k)] - final_left >= params.onset_min_px) {
+          onset = k;
+          break;
+        }
+      }
+      // Hidden already in the oldest frame looked at: no onset within the sequence seen.
+      if (onset >= 0 && onset > oldest_[h]) holes_[h].onset_frame = onset;
+      else holes_[h].onset_frame = -1;
+    }
+  // The region maps: one frame per hole (Scout, Displacement), or the scout's
+  // frame for pixels no depth saw (Visibility).
+  for (std::size_t h = 0; h < n_holes_; ++h) {
+    const int hole = static_cast<int>(h + 1);
+    const int fill = rule != SourceRule::Visibility ? holes_[h].source_frame
+                     : params.unseen_from_scout    ? holes_[h].scout_frame
+                                                   : -1;
+    if (fill < 0) continue;
+    const cv::Rect r = region_roi_[h];
+    for (int y = r.y; y < r.y + r.height; ++y) {
+      const std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y);
+      std::int16_t* src = src_map_buf_.ptr<std::int16_t>(y);
+      for (int x = r.x; x < r.x + r.width; ++x)
+        if (reg[x] == hole && src[x] == kUnseen) src[x] = static_cast<std::int16_t>(fill);
+    }
   }
   stats.unseen_faces = stats.recovered_faces = 0;
   for (std::size_t h = 0; h < n_holes_; ++h) {
@@ -769,12 +1017,12 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     stats.unseen_faces += ht.faces_unseen;
     stats.recovered_faces += ht.faces - ht.faces_unseen;
     if (rule != SourceRule::Visibility && ht.source_frame < 0 && ht.faces > 0) stats.warnings |= kTrackNoSource;
-    if (ht.source_frame >= 0) {
+    if (const int sf = ht.source_frame >= 0 ? ht.source_frame : ht.scout_frame; sf >= 0) {
       const cv::Rect r = hole_roi_[h];
       const float cx = static_cast<float>(r.x) + 0.5f * static_cast<float>(r.width);
       const float cy = static_cast<float>(r.y) + 0.5f * static_cast<float>(r.height);
       float mx, my;
-      motion(ht.hole, ht.source_frame).apply(cx, cy, mx, my);
+      motion(ht.hole, sf).apply(cx, cy, mx, my);
       ht.sway_px = std::hypot(mx - cx, my - cy);
     }
   }

@@ -26,11 +26,14 @@
 //    source frame (the paper's "frame previous to the occlusion frame").
 //    Scanning forward from frame 0 would stop at once when the resting hand
 //    is already next to the hip.
-// SourceRule::Visibility is the alternative where every frame has depth: a
-// hidden face is seen in frame k when frame k's depth at the projection of
-// its corners and centroid (moved by the body's motion, below) agrees with the
-// face's depth within visible_tolerance_m; each face takes the latest frame
-// that saw it. SourceRule::Displacement needs no depth: the latest frame in
+// SourceRule::Visibility (the default) where every frame has depth: a hidden
+// face is seen in frame k when frame k's depth around the projection of its
+// corners and centroid (moved by the body's motion, below) is nowhere nearer
+// than the face by visible_near_m nor farther by visible_far_m; each face
+// takes the latest frame that saw it. The same test runs per pixel over the
+// hole's region (its footprint and the surface behind its occluding part):
+// recovered_pixel() gives it, and the onset is the earliest frame hiding
+// onset_min_px region pixels that only older frames show. SourceRule::Displacement needs no depth: the latest frame in
 // which the tracked part has moved off its own capture footprint.
 //
 // Sway: between a source frame and the capture frame the body drifts. For each
@@ -111,6 +114,9 @@ enum class SourceRule : std::uint8_t {
   Displacement,  // per hole: the latest frame where the part left its capture footprint (colour only)
 };
 
+// "scout", "visibility", "displacement" (config and scan.json spelling).
+const char* source_rule_name(SourceRule rule) noexcept;
+
 enum class SwayModel : std::uint8_t { Similarity, Affine };
 
 struct TrackParams {
@@ -129,7 +135,27 @@ struct TrackParams {
   double scout_margin_px = 2;           // t = footprint extent ahead of f + this
   double body_band_near_m = 0.5;        // "on the person": depth within [z_min - near, z_max + far]
   double body_band_far_m = 0.3;         // of the hidden surface
-  double visible_tolerance_m = 0.025;   // Visibility: depth agreement
+  // Visibility: frame k sees a face when its depth around the face's
+  // projection is nowhere nearer than the face by visible_near_m (nothing in
+  // front: the occluder is several cm in front of the body) nor farther by
+  // visible_far_m. Asymmetric because a filled patch is smoother than the
+  // body (belly and chest bulge toward the camera under an arm).
+  double visible_near_m = 0.04;
+  double visible_far_m = 0.08;
+  // The occluding part in the capture frame: capture depth nearer than the
+  // hidden surface by part_margin_m, connected to the part's curtain vertices
+  // or to the hole, within part_search_px of the hole.
+  double part_margin_m = 0.04;
+  int part_search_px = 100;
+  // Visibility: faces no depth saw take the scout's source frame instead of
+  // the colour around them. Off: measured worse on synth (the scout's onset
+  // comes late when the arm eases in, and its frame still shows the arm).
+  bool unseen_from_scout = false;
+  // Visibility: the onset is the earliest frame that hides this many region
+  // pixels only older frames show (the synth truth's definition, per region);
+  // a region is done when its unseen count stays put for stable_frames frames.
+  int onset_min_px = 20;
+  int stable_frames = 4;
   bool compensate_sway = true;          // map recovered UVs through the body's motion
   SwayModel sway_model = SwayModel::Affine;  // a turning torso foreshortens: affine fits it better
   int min_sway_features = 6;            // below: median translation; below 3: identity
@@ -161,6 +187,7 @@ struct HoleTrack {
   int border_features = 0;    // picked on the body around it
   int onset_frame = -1;       // scouting point reaches the body (-1 = not found)
   int source_frame = -1;      // Scout/Displacement: the frame used (-1 = none)
+  int scout_frame = -1;       // the frame before the onset (the scouting point's source frame)
   int faces_unseen = 0;       // faces no frame saw
   float sway_px = 0;          // displacement the sway map gives at the footprint's centre (source frame)
 };
@@ -198,16 +225,29 @@ class Tracker {
   // `hole`'s depth, away from every occluding part (after a run() that found
   // holes and had the capture colour).
   bool body_texel(int hole, int x, int y) const noexcept;
+  // The recovery rule at one capture-frame colour pixel (x, y) of a hidden
+  // region (a hole's footprint or the surface behind its occluding part):
+  // true with the source frame and the pixel there that shows its surface;
+  // where no frame saw it, the capture frame and the nearest visible body
+  // texel (as core/texture colours unseen faces); false outside every region
+  // (frame = -1) or where not even that was found (-2).
+  // What core/texture_metrics measures at ground-truth hidden pixels, so the
+  // figure does not depend on how much of the hole the geometry filled.
+  bool recovered_pixel(int x, int y, int& frame, float& fx, float& fy) const noexcept;
   // Colour-frame projection of every vertex (capture geometry), by idx().
   std::span<const OpenMesh::Vec2f> vertex_color_px() const noexcept { return {vpx_.data(), n_vertices_}; }
 
  private:
   Result<TrackStats> run_impl(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params);
   bool build_footprints(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params, TrackStats& stats);
-  void pick_features(const TrackParams& params);
+  void pick_features(const Mesh& mesh, const TrackParams& params);
+  int build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, const TrackParams& params);
   bool build_pyramid(const ColorView& color, int slot, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
+  bool point_seen(float cu, float cv_, double z_m, const Affine2& a, DepthView depth,
+                  const TrackParams& params) const noexcept;
+  int update_region(int hole, int frame, DepthView depth, const TrackParams& params);
   bool face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
                  const TrackParams& params) const noexcept;
   float footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept;
@@ -254,6 +294,23 @@ class Tracker {
   std::vector<cv::Point2f> border_capture_, border_frame_, fit_src_, fit_dst_;
   std::vector<cv::Point2f> corners_;
   std::vector<float> scratch_x_, scratch_y_;
+  // The occluding part per hole: mask (ROI of the run), flood queue, and up to
+  // kPartSamples of its pixels (for its extent along a direction).
+  static constexpr int kPartSamples = 256;
+  cv::Mat part_buf_;
+  // Hidden regions per capture pixel: hole id (0 = none), source frame (-1 /
+  // -2 as face_frame()), hidden depth (metres).
+  cv::Mat region_buf_, src_map_buf_, zhid_buf_;
+  std::vector<cv::Rect> region_roi_;
+  bool regions_ready_ = false;
+  int capture_index_ = -1;
+  std::vector<int> left_at_;               // unseen region pixels per (hole, frame), -1 = not looked at
+  std::vector<int> stable_, prev_left_, oldest_;
+  static constexpr int kUnseenSearchPx = 80;  // as TextureParams::unseen_search_px
+  std::vector<int> queue_;
+  std::vector<cv::Point2f> part_pts_;
+  std::vector<int> part_n_;
+  DepthView capture_depth_;
 };
 
 }  // namespace boothscan::core
