@@ -84,7 +84,9 @@ TEST_P(GeometryQuality, MeetsTheCurtainCompletenessAccuracyAndValidityTargets) {
                                   << q.validity.non_manifold_vertices << ", degenerate "
                                   << q.validity.degenerate_faces << ", duplicate " << q.validity.duplicate_faces
                                   << ", filled crossing the occluder " << q.validity.filled_faces_crossing_occluder;
-  if (c.scenario == synth::ScenarioId::NoOcclusion) EXPECT_EQ(r.stats.holes_filled, 0) << "no occlusion, no hole";
+  if (c.scenario == synth::ScenarioId::NoOcclusion) {
+    EXPECT_EQ(r.stats.holes_filled, 0) << "no occlusion, no hole";
+  }
 }
 
 std::vector<Case> cases() {
@@ -99,8 +101,8 @@ std::vector<Case> cases() {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, GeometryQuality, ::testing::ValuesIn(cases()),
-                         [](const ::testing::TestParamInfo<Case>& info) {
-                           std::string s = case_name(info.param);
+                         [](const ::testing::TestParamInfo<Case>& param_info) {
+                           std::string s = case_name(param_info.param);
                            for (char& ch : s)
                              if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
                            return s;
