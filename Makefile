@@ -49,7 +49,7 @@ endif
 VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
 
 # Goals that must work before any library is installed.
-NO_LIB_GOALS := deps deps-arm64 test demo clean help
+NO_LIB_GOALS := deps deps-arm64 deps-deb test demo clean help
 NEED_LIBS := $(if $(MAKECMDGOALS),$(filter-out $(NO_LIB_GOALS),$(MAKECMDGOALS)),all)
 
 # ---------------------------------------------------------------- libraries
@@ -157,7 +157,8 @@ TEST_VM_GUEST := $(if $(VM_GUEST_SRC),$(BUILD)/tests/vm_guest_tests)
 ALL_LIBS := $(LIB_DAEMON) $(LIB_HAL) $(LIB_SYNTH) $(LIB_CONFIG) $(LIB_CORE)
 LINK_LIBS := $(DAEMON_LIBS) $(HAL_LIBS) $(CONFIG_LIBS) $(CORE_LIBS) -lpthread
 
-.PHONY: all deps deps-arm64 test test-vm quality demo bench clean help install check-tests
+.PHONY: all deps deps-arm64 test test-vm quality demo bench clean help install check-tests \
+  test-arm64 insn-arm64 deb deps-deb lint-deb test-deb
 all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_QUALITY) $(TEST_SYSTEM) $(TEST_ORACLE) $(BENCHES) $(TEST_VM_GUEST)
 
 $(BUILD)/obj/%.o: %.cpp
@@ -271,6 +272,58 @@ bench: $(BENCHES)
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin
 	install -m 0755 $(BIN_CLI) $(BIN_DAEMON) $(DESTDIR)$(PREFIX)/bin/
+
+# ---------------------------------------------------------------- arm64 and the Debian package
+# make deps-arm64   adds the arm64 architecture, the cross compiler, qemu-user-static
+#                   and the :arm64 -dev packages (changes the machine: not in `make deps`)
+# make test-arm64   cross-builds everything into build/arm64/ and runs the unit and
+#                   integration suites as arm64 programs under qemu-aarch64-static
+# make insn-arm64   instruction count of `boothscan reconstruct` on the demo recording
+#                   under qemu (and of the host binary under callgrind, for comparison)
+# make deb          build/boothscan_$(VERSION)_<arch>.deb (arm64 with CROSS_COMPILE=...)
+# make test-deb     lintian, then installs the amd64 package into a scratch root and checks it
+DEB_ARM64_HOST := crossbuild-essential-arm64 qemu-user-static
+# Installed as PKG:arm64. These install beside the host's -dev packages;
+# libopencv-dev, libopencv-imgcodecs-dev and libopenmesh-dev do not (the
+# headers of OpenMesh, Eigen, nlohmann-json and CGAL are the host's).
+DEB_ARM64_TARGET := libopencv-core-dev libopencv-imgproc-dev libopencv-video-dev libopenmesh1 \
+  libpng-dev libturbojpeg0-dev libtomlplusplus-dev libgpiod-dev libsystemd-dev libcamera-dev \
+  libgtest-dev libgmock-dev libbenchmark-dev libgmp-dev libmpfr-dev
+ARM64_PREFIX := aarch64-linux-gnu-
+ARM64_BUILD := build/arm64
+QEMU_ARM64 := qemu-aarch64-static -L /usr/aarch64-linux-gnu
+ARM64_JOBS ?= 2
+
+deps-arm64:
+	@tools/install_deps_arm64.sh $(DEB_ARM64_HOST) -- $(DEB_ARM64_TARGET)
+
+# The suites run from the source tree (they read config/ and tests/); each
+# binary is started through qemu so no binfmt_misc registration is needed.
+test-arm64:
+	@$(MAKE) --no-print-directory -j$(ARM64_JOBS) CROSS_COMPILE=$(ARM64_PREFIX) BUILD=$(ARM64_BUILD) all
+	@BOOTHSCAN_BUILD=$(ARM64_BUILD) RUN_SUITE_WRAPPER="$(QEMU_ARM64)" \
+	  tests/run_suites.sh $(ARM64_BUILD)/tests/unit_tests $(ARM64_BUILD)/tests/integration_tests
+
+insn-arm64:
+	@$(MAKE) --no-print-directory -j$(ARM64_JOBS) CROSS_COMPILE=$(ARM64_PREFIX) BUILD=$(ARM64_BUILD) $(ARM64_BUILD)/bin/boothscan
+	@$(MAKE) --no-print-directory $(BUILD)/bin/boothscan
+	@tools/insn_count.sh $(BUILD) $(ARM64_BUILD)
+
+DEB_ARCH := $(if $(CROSS_COMPILE),arm64,$(shell dpkg --print-architecture 2>/dev/null))
+DEB_FILE := build/boothscan_$(VERSION)_$(DEB_ARCH).deb
+deb: $(BIN_CLI) $(BIN_DAEMON)
+	@tools/make_deb.sh $(BUILD) $(DEB_ARCH) $(VERSION) $(DEB_FILE) $(CROSS_COMPILE)
+
+# lintian checks the package (errors fail the target; warnings are printed).
+DEB_PACKAGING := lintian
+deps-deb:
+	@tools/install_deps.sh $(DEB_PACKAGING)
+
+lint-deb: deb
+	@echo "lintian $(DEB_FILE)"; lintian --fail-on error --no-tag-display-limit $(DEB_FILE)
+
+test-deb: deps-deb lint-deb
+	@tests/package/install_test.sh $(DEB_FILE)
 
 clean:
 	rm -rf build
