@@ -111,7 +111,11 @@ CPPFLAGS_ALL += -DNDEBUG
 ifneq ($(SANITIZE),)
 SAN_FLAGS := -fsanitize=$(SANITIZE) -fno-omit-frame-pointer
 endif
-CXXFLAGS_ALL := $(CXXSTD) $(OPT) $(WARN) -MMD -MP -fPIC $(SAN_FLAGS) $(CXXFLAGS)
+# No fused multiply-add contraction: g++ contracts a*b+c into one fmadd on
+# arm64 (not on x86-64 without -mfma), which rounds once instead of twice, so
+# the two builds computed different meshes from the same recording.
+FP_FLAGS := -ffp-contract=off
+CXXFLAGS_ALL := $(CXXSTD) $(OPT) $(FP_FLAGS) $(WARN) -MMD -MP -fPIC $(SAN_FLAGS) $(CXXFLAGS)
 LDFLAGS_ALL := $(SAN_FLAGS) $(LDFLAGS)
 
 CORE_LIBS := $(OPENCV_LIBS) $(OPENMESH_LIBS) $(call pkg_libs,libpng libturbojpeg)
