@@ -282,11 +282,11 @@ install: all
 #                   and the :arm64 -dev packages (changes the machine: not in `make deps`)
 # make test-arm64   cross-builds everything into build/arm64/ and runs the unit and
 #                   integration suites as arm64 programs under qemu-aarch64-static
-# make insn-arm64   instruction count of `boothscan reconstruct` on the demo recording
+# make insn-arm64   instruction count of `boothscan reconstruct` on the demo recording (qemu-user)
 #                   under qemu (and of the host binary under callgrind, for comparison)
 # make deb          build/boothscan_$(VERSION)_<arch>.deb (arm64 with CROSS_COMPILE=...)
 # make test-deb     lintian, then installs the amd64 package into a scratch root and checks it
-DEB_ARM64_HOST := crossbuild-essential-arm64 qemu-user-static
+DEB_ARM64_HOST := crossbuild-essential-arm64 qemu-user-static qemu-user
 # Installed as PKG:arm64. These install beside the host's -dev packages;
 # libopencv-dev, libopencv-imgcodecs-dev and libopenmesh-dev do not (the
 # headers of OpenMesh, Eigen, nlohmann-json and CGAL are the host's).
