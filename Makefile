@@ -305,7 +305,7 @@ deps-arm64:
 # binary is started through qemu so no binfmt_misc registration is needed.
 test-arm64:
 	@$(MAKE) --no-print-directory -j$(ARM64_JOBS) CROSS_COMPILE=$(ARM64_PREFIX) BUILD=$(ARM64_BUILD) all
-	@BOOTHSCAN_BUILD=$(ARM64_BUILD) RUN_SUITE_WRAPPER="$(QEMU_ARM64)" \
+	@BOOTHSCAN_BUILD=$(ARM64_BUILD) BOOTHSCAN_EXEC_WRAPPER="$(QEMU_ARM64)" \
 	  tests/run_suites.sh $(ARM64_BUILD)/tests/unit_tests $(ARM64_BUILD)/tests/integration_tests
 
 insn-arm64:

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs each GoogleTest binary given, then prints one closing line over all of
 # them: "tests: N passed, N failed, N skipped". Exits non-zero if any failed.
-# RUN_SUITE_WRAPPER, when set, is put before each binary (split on spaces), e.g.
+# BOOTHSCAN_EXEC_WRAPPER, when set, is put before each binary (split on spaces), e.g.
 # "qemu-aarch64-static -L /usr/aarch64-linux-gnu" to run arm64 binaries.
 set -uo pipefail
 passed=0 failed=0 skipped=0 broken=0
@@ -10,7 +10,7 @@ for bin in "$@"; do
   echo "== $bin"
   log=$(mktemp)
   # shellcheck disable=SC2086  # the wrapper is a command line
-  ${RUN_SUITE_WRAPPER:-} "$bin" --gtest_color=no 2>&1 | tee "$log"
+  ${BOOTHSCAN_EXEC_WRAPPER:-} "$bin" --gtest_color=no 2>&1 | tee "$log"
   rc=${PIPESTATUS[0]}
   p=$(sed -n 's/^\[  PASSED  \] \([0-9]*\) test.*/\1/p' "$log" | tail -1)
   f=$(sed -n 's/^\[  FAILED  \] \([0-9]*\) test.*, listed below:/\1/p' "$log" | tail -1)
