@@ -535,6 +535,17 @@ struct CliResult {
   std::string out, err;
 };
 
+// BOOTHSCAN_EXEC_WRAPPER (e.g. "qemu-aarch64-static -L /usr/aarch64-linux-gnu"
+// under make test-arm64): words put before the program, which may be for
+// another architecture than this machine's kernel runs by itself.
+std::vector<std::string> exec_wrapper() {
+  std::vector<std::string> words;
+  const char* w = std::getenv("BOOTHSCAN_EXEC_WRAPPER");
+  std::istringstream in(w ? w : "");
+  for (std::string word; in >> word;) words.push_back(word);
+  return words;
+}
+
 // Runs build/bin/boothscan with `args` while this thread keeps the server's
 // loop turning.
 CliResult run_cli(Harness& h, const std::vector<std::string>& args, const std::vector<std::string>& env = {}) {
@@ -542,6 +553,7 @@ CliResult run_cli(Harness& h, const std::vector<std::string>& args, const std::v
   const auto out_path = h.dir / "cli.out";
   const auto err_path = h.dir / "cli.err";
   const std::string exe = cli_path();
+  const std::vector<std::string> wrapper = exec_wrapper();
   const pid_t child = ::fork();
   if (child == 0) {
     const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -550,10 +562,12 @@ CliResult run_cli(Harness& h, const std::vector<std::string>& args, const std::v
     ::dup2(err, 2);
     ::unsetenv("BOOTHSCAN_SOCKET");
     for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
-    std::vector<char*> argv{const_cast<char*>(exe.c_str())};
+    std::vector<char*> argv;
+    for (const auto& w : wrapper) argv.push_back(const_cast<char*>(w.c_str()));
+    argv.push_back(const_cast<char*>(exe.c_str()));
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
-    ::execv(exe.c_str(), argv.data());
+    ::execvp(argv[0], argv.data());
     ::_exit(127);
   }
   int status = 0;
