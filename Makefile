@@ -101,6 +101,12 @@ HAVE_LIBCAMERA := $(shell $(PKG_CONFIG) --exists libcamera && echo 1)
 CXXSTD := -std=c++2b
 OPT ?= -O2 -g
 WARN := -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wno-missing-field-initializers
+# g++ 12 for arm64 (not for x86-64) inlines OpenMesh's PropertyT<Vec3d>::push_back(T())
+# far enough to warn that VectorT's default constructor leaves the value
+# uninitialized, which is OpenMesh's design (a header not ours to change).
+ifneq ($(CROSS_COMPILE),)
+WARN += -Wno-maybe-uninitialized
+endif
 CPPFLAGS_ALL := -I. $(OPENCV_CFLAGS) \
   $(filter-out -I/usr/include/opencv4,$(call pkg_cflags,$(CORE_PKGS) $(CONFIG_PKGS) $(HAL_PKGS) $(DAEMON_PKGS))) \
   -DBOOTHSCAN_VERSION=\"$(VERSION)\" $(if $(HAVE_LIBCAMERA),-DBOOTHSCAN_HAVE_LIBCAMERA=1 $(call pkg_cflags,libcamera))
