@@ -119,7 +119,7 @@ SAN_FLAGS := -fsanitize=$(SANITIZE) -fno-omit-frame-pointer
 endif
 # No fused multiply-add contraction: g++ contracts a*b+c into one fmadd on
 # arm64 (not on x86-64 without -mfma), which rounds once instead of twice, so
-# the two builds computed different meshes from the same recording.
+# the two builds would compute different meshes from the same recording.
 FP_FLAGS := -ffp-contract=off
 CXXFLAGS_ALL := $(CXXSTD) $(OPT) $(FP_FLAGS) $(WARN) -MMD -MP -fPIC $(SAN_FLAGS) $(CXXFLAGS)
 LDFLAGS_ALL := $(SAN_FLAGS) $(LDFLAGS)
