@@ -49,7 +49,7 @@ endif
 VERSION := $(shell cat VERSION 2>/dev/null || echo 0.0.0)
 
 # Goals that must work before any library is installed.
-NO_LIB_GOALS := deps deps-arm64 test demo clean help
+NO_LIB_GOALS := deps deps-arm64 deps-deb test demo clean help
 NEED_LIBS := $(if $(MAKECMDGOALS),$(filter-out $(NO_LIB_GOALS),$(MAKECMDGOALS)),all)
 
 # ---------------------------------------------------------------- libraries
@@ -101,6 +101,12 @@ HAVE_LIBCAMERA := $(shell $(PKG_CONFIG) --exists libcamera && echo 1)
 CXXSTD := -std=c++2b
 OPT ?= -O2 -g
 WARN := -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wno-missing-field-initializers
+# g++ 12 for arm64 (not for x86-64) inlines OpenMesh's PropertyT<Vec3d>::push_back(T())
+# far enough to warn that VectorT's default constructor leaves the value
+# uninitialized, which is OpenMesh's design (a header not ours to change).
+ifneq ($(CROSS_COMPILE),)
+WARN += -Wno-maybe-uninitialized
+endif
 CPPFLAGS_ALL := -I. $(OPENCV_CFLAGS) \
   $(filter-out -I/usr/include/opencv4,$(call pkg_cflags,$(CORE_PKGS) $(CONFIG_PKGS) $(HAL_PKGS) $(DAEMON_PKGS))) \
   -DBOOTHSCAN_VERSION=\"$(VERSION)\" $(if $(HAVE_LIBCAMERA),-DBOOTHSCAN_HAVE_LIBCAMERA=1 $(call pkg_cflags,libcamera))
@@ -111,7 +117,11 @@ CPPFLAGS_ALL += -DNDEBUG
 ifneq ($(SANITIZE),)
 SAN_FLAGS := -fsanitize=$(SANITIZE) -fno-omit-frame-pointer
 endif
-CXXFLAGS_ALL := $(CXXSTD) $(OPT) $(WARN) -MMD -MP -fPIC $(SAN_FLAGS) $(CXXFLAGS)
+# No fused multiply-add contraction: g++ contracts a*b+c into one fmadd on
+# arm64 (not on x86-64 without -mfma), which rounds once instead of twice, so
+# the two builds would compute different meshes from the same recording.
+FP_FLAGS := -ffp-contract=off
+CXXFLAGS_ALL := $(CXXSTD) $(OPT) $(FP_FLAGS) $(WARN) -MMD -MP -fPIC $(SAN_FLAGS) $(CXXFLAGS)
 LDFLAGS_ALL := $(SAN_FLAGS) $(LDFLAGS)
 
 CORE_LIBS := $(OPENCV_LIBS) $(OPENMESH_LIBS) $(call pkg_libs,libpng libturbojpeg)
@@ -163,7 +173,8 @@ LINK_LIBS := $(DAEMON_LIBS) $(HAL_LIBS) $(CONFIG_LIBS) $(CORE_LIBS) -lpthread
 test-vm: $(BIN_CLI) $(BIN_DAEMON)
 bench: $(BIN_CLI) $(BIN_DAEMON)
 
-.PHONY: all deps deps-arm64 test test-vm quality demo bench clean help install check-tests
+.PHONY: all deps deps-arm64 test test-vm quality demo bench clean help install check-tests \
+  test-arm64 insn-arm64 deb deps-deb lint-deb test-deb
 all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_QUALITY) $(TEST_SYSTEM) $(TEST_ORACLE) $(BENCHES) $(TEST_VM_GUEST)
 
 $(BUILD)/obj/%.o: %.cpp
@@ -283,6 +294,58 @@ bench: $(BENCHES)
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin
 	install -m 0755 $(BIN_CLI) $(BIN_DAEMON) $(DESTDIR)$(PREFIX)/bin/
+
+# ---------------------------------------------------------------- arm64 and the Debian package
+# make deps-arm64   adds the arm64 architecture, the cross compiler, qemu-user-static
+#                   and the :arm64 -dev packages (changes the machine: not in `make deps`)
+# make test-arm64   cross-builds everything into build/arm64/ and runs the unit and
+#                   integration suites as arm64 programs under qemu-aarch64-static
+# make insn-arm64   instruction count of `boothscan reconstruct` on the demo recording (qemu-user)
+#                   under qemu (and of the host binary under callgrind, for comparison)
+# make deb          build/boothscan_$(VERSION)_<arch>.deb (arm64 with CROSS_COMPILE=...)
+# make test-deb     lintian, then installs the amd64 package into a scratch root and checks it
+DEB_ARM64_HOST := crossbuild-essential-arm64 qemu-user-static qemu-user
+# Installed as PKG:arm64. These install beside the host's -dev packages;
+# libopencv-dev, libopencv-imgcodecs-dev and libopenmesh-dev do not (the
+# headers of OpenMesh, Eigen, nlohmann-json and CGAL are the host's).
+DEB_ARM64_TARGET := libopencv-core-dev libopencv-imgproc-dev libopencv-video-dev libopenmesh1 \
+  libpng-dev libturbojpeg0-dev libtomlplusplus-dev libgpiod-dev libsystemd-dev libcamera-dev \
+  libgtest-dev libgmock-dev libbenchmark-dev libgmp-dev libmpfr-dev
+ARM64_PREFIX := aarch64-linux-gnu-
+ARM64_BUILD := build/arm64
+QEMU_ARM64 := qemu-aarch64-static -L /usr/aarch64-linux-gnu
+ARM64_JOBS ?= 2
+
+deps-arm64:
+	@tools/install_deps_arm64.sh $(DEB_ARM64_HOST) -- $(DEB_ARM64_TARGET)
+
+# The suites run from the source tree (they read config/ and tests/); each
+# binary is started through qemu so no binfmt_misc registration is needed.
+test-arm64:
+	@$(MAKE) --no-print-directory -j$(ARM64_JOBS) CROSS_COMPILE=$(ARM64_PREFIX) BUILD=$(ARM64_BUILD) all
+	@BOOTHSCAN_BUILD=$(ARM64_BUILD) BOOTHSCAN_EXEC_WRAPPER="$(QEMU_ARM64)" \
+	  tests/run_suites.sh $(ARM64_BUILD)/tests/unit_tests $(ARM64_BUILD)/tests/integration_tests
+
+insn-arm64:
+	@$(MAKE) --no-print-directory -j$(ARM64_JOBS) CROSS_COMPILE=$(ARM64_PREFIX) BUILD=$(ARM64_BUILD) $(ARM64_BUILD)/bin/boothscan
+	@$(MAKE) --no-print-directory $(BUILD)/bin/boothscan
+	@tools/insn_count.sh $(BUILD) $(ARM64_BUILD)
+
+DEB_ARCH := $(if $(CROSS_COMPILE),arm64,$(shell dpkg --print-architecture 2>/dev/null))
+DEB_FILE := build/boothscan_$(VERSION)_$(DEB_ARCH).deb
+deb: $(BIN_CLI) $(BIN_DAEMON)
+	@tools/make_deb.sh $(BUILD) $(DEB_ARCH) $(VERSION) $(DEB_FILE) $(CROSS_COMPILE)
+
+# lintian checks the package (errors fail the target; warnings are printed).
+DEB_PACKAGING := lintian
+deps-deb:
+	@tools/install_deps.sh $(DEB_PACKAGING)
+
+lint-deb: deb
+	@echo "lintian $(DEB_FILE)"; lintian --fail-on error --no-tag-display-limit $(DEB_FILE)
+
+test-deb: deps-deb lint-deb
+	@tests/package/install_test.sh $(DEB_FILE)
 
 clean:
 	rm -rf build
