@@ -36,14 +36,17 @@ core::ReconstructParams reconstruct_params(const config::Config& config) {
 
 // ------------------------------------------------------------------ Storage
 
-core::Result<std::unique_ptr<Storage>> Storage::open(const config::StorageConfig& storage) {
+core::Result<std::unique_ptr<Storage>> Storage::open(const config::StorageConfig& storage,
+                                                     std::unique_ptr<FaultInjector> faults) {
   StoreParams params;
   params.scans_dir = storage.scans_dir;
   params.min_free_mb = storage.min_free_mb;
   params.keep_last = storage.keep_last;
+  params.faults = faults.get();
   auto store = ScanStore::open(params);
   if (!store) return std::unexpected(store.error());
   std::unique_ptr<Storage> s(new Storage());
+  s->faults_ = std::move(faults);
   s->store_ = std::move(*store);
   return s;
 }
@@ -213,7 +216,11 @@ ScanOutcome Worker::run_job() {
   set_phase(Phase::Writing);
   auto writer = storage_.store().begin(job_.id);
   if (!writer) {
+    // Refused before anything was written (no space, mkdir failed): the
+    // scan still gets its failed record, as every other failed scan does.
     out.error = writer.error();
+    if (auto recorded = storage_.store().record_failure(job_.id, out.error); !recorded)
+      out.warnings.push_back(recorded.error().message);
     return out;
   }
   auto failed = [&](core::Error error) {
