@@ -265,8 +265,11 @@ Result<void> ScanStore::recover() {
   struct stat st {};
   const bool present = ::lstat(latest.c_str(), &st) == 0;
   recovery_.latest = latest_target(dir);
-  if (recovery_.latest.empty() && (!present || S_ISLNK(st.st_mode))) {
-    const auto ids = complete_ids();
+  const auto ids = complete_ids();
+  // A crash between a scan's rename and its link leaves `latest` on the scan
+  // before: sound but stale. Our own link (a symlink) is moved to the newest.
+  const bool behind = present && S_ISLNK(st.st_mode) && !recovery_.latest.empty() && recovery_.latest != ids.back();
+  if (behind || (recovery_.latest.empty() && (!present || S_ISLNK(st.st_mode)))) {
     if (!ids.empty()) {
       if (auto r = link_latest(dir, ids.back()); !r) return r;
       recovery_.latest = ids.back();

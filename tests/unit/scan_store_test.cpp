@@ -236,6 +236,19 @@ TEST(ScanStore, OpenRepairsADanglingLatest) {
   EXPECT_EQ(link_target(tmp / "latest"), "20261214-223017-000");
 }
 
+// A crash between a scan's rename and its `latest` link (the kill tests of
+// tests/system/crash_safety_test.cpp) leaves latest one scan behind.
+TEST(ScanStore, OpenMovesALatestLeftOnAnOlderScanToTheNewest) {
+  TempDir tmp("store");
+  fs::create_directories(tmp / "20261214-223015-042");
+  fs::create_directories(tmp / "20261214-223017-000");
+  fs::create_symlink("20261214-223015-042", tmp / "latest");
+  auto store = open_store(tmp.path());
+  ASSERT_TRUE(store);
+  EXPECT_TRUE(store->recovery().latest_repaired);
+  EXPECT_EQ(link_target(tmp / "latest"), "20261214-223017-000") << "latest must name the newest complete scan";
+}
+
 TEST(ScanStore, OpenRepairsALatestPointingOutsideAndAMissingOne) {
   {
     TempDir tmp("store");
