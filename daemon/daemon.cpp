@@ -25,6 +25,7 @@
 #include "daemon/notify.h"
 #include "daemon/scan_hook.h"
 #include "daemon/state.h"
+#include "daemon/store_fault_hook.h"
 #include "daemon/worker.h"
 #include "hal/camera_factory.h"
 #include "hal/clock.h"
@@ -311,7 +312,10 @@ core::Result<void> Daemon::Impl::bring_up() {
   notifier = std::make_unique<Notifier>(config.daemon.watchdog);
 
   // storage
-  auto st = Storage::open(config.storage);
+  auto faults = store_faults_from_env();
+  if (!faults) return core::fail(faults.error().code, "store: " + faults.error().message);
+  if (*faults) kStore.warning("%s is set: storage faults are injected (a test run)", kStoreFaultEnv);
+  auto st = Storage::open(config.storage, std::move(*faults));
   if (!st) return core::fail(st.error().code, "store: " + st.error().message);
   storage = std::move(*st);
   kStore.info("%s", storage->recovery_summary().c_str());

@@ -45,6 +45,7 @@
 namespace boothscan::daemon {
 
 class ScanStore;
+class FaultInjector;
 
 // Reconstructor parameters from the [core.*] tables.
 core::ReconstructParams reconstruct_params(const config::Config& config);
@@ -60,8 +61,10 @@ struct ScanEntry {
 class Storage {
  public:
   // Opens <storage.scans_dir> (daemon/scan_store.h: lock, crash recovery).
-  // Errors: those of ScanStore::open.
-  static core::Result<std::unique_ptr<Storage>> open(const config::StorageConfig& storage);
+  // `faults` (tests only, daemon/store_fault_hook.h) is kept for the store's
+  // lifetime; null in production. Errors: those of ScanStore::open.
+  static core::Result<std::unique_ptr<Storage>> open(const config::StorageConfig& storage,
+                                                     std::unique_ptr<FaultInjector> faults = nullptr);
   ~Storage();
 
   ScanStore& store() noexcept { return *store_; }
@@ -75,6 +78,7 @@ class Storage {
 
  private:
   Storage() = default;
+  std::unique_ptr<FaultInjector> faults_;  // outlives store_ (declared first)
   std::unique_ptr<ScanStore> store_;
 };
 
