@@ -15,6 +15,32 @@
 SHELL := /bin/bash
 .DEFAULT_GOAL := all
 
+# ---------------------------------------------------------------- reliability: build dir per sanitizer
+# SANITIZE=... builds into its own object tree (never mixed with the plain
+# build): address[,undefined] -> build/asan, thread -> build/tsan, else
+# build/san-<list>. UBSan stops at the first report (CI must fail on it).
+ifneq ($(SANITIZE),)
+rel_comma := ,
+BUILD ?= build/$(or $(if $(findstring fuzzer,$(SANITIZE)),fuzz),$(if $(filter address address$(rel_comma)undefined undefined$(rel_comma)address,$(SANITIZE)),asan),$(if $(filter thread,$(SANITIZE)),tsan),san-$(subst $(rel_comma),-,$(SANITIZE)))
+# -O1 keeps sanitizer reports readable and halves the build time of -O2.
+OPT ?= -O1 -g
+# g++ 12's instrumentation makes -Wmaybe-uninitialized fire inside OpenMesh's
+# and libstdc++'s headers (PropertyT::push_back); the plain build keeps it.
+override CXXFLAGS += $(if $(filter g++%,$(notdir $(CXX))),-Wno-maybe-uninitialized)
+ifneq ($(findstring undefined,$(SANITIZE)),)
+override CXXFLAGS += -fno-sanitize-recover=all
+override LDFLAGS += -fno-sanitize-recover=all
+endif
+# The QEMU guest's tests belong to the plain build.
+VM_TESTS ?= 0
+endif
+# clang 16 has what libstdc++ 12's <expected> needs (P0848) but still says
+# __cpp_concepts 201907L, below the 202002L <expected> checks for.
+ifneq ($(findstring clang,$(notdir $(CXX))),)
+override CXXFLAGS += -D__cpp_concepts=202002L -Wno-macro-redefined
+endif
+# ---------------------------------------------------------------- end reliability: build dir
+
 CROSS_COMPILE ?=
 # `CXX ?=` would do nothing: make predefines CXX. Honour the prefix only when
 # the user did not pick a compiler.
@@ -277,5 +303,62 @@ clean:
 
 help:
 	@sed -n '2,13p' Makefile | sed 's/^# \{0,1\}//'
+
+# ---------------------------------------------------------------- reliability: sanitizers, fuzz, soak
+#   make test                  also builds build/asan and runs the unit and integration
+#                              suites under ASan+UBSan (SAN_TESTS=0 leaves that out)
+#   make test SANITIZE=...     every suite of that sanitizer build (build/asan, build/tsan)
+#   make test-tsan             the daemon's tests (system + daemon unit suites) under TSan
+#   make fuzz                  clang + libFuzzer + ASan/UBSan: each tests/fuzz/*_fuzz.cpp
+#                              for FUZZ_SECONDS (300), FUZZ_TIMEOUT s per input (10)
+#   make soak                  2,000 captures on the real daemon; LeakSanitizer over 50
+SAN_TESTS ?= 1
+SAN_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
+.PHONY: test-sanitize test-tsan fuzz fuzz-build soak
+ifeq ($(SANITIZE),)
+ifeq ($(SAN_TESTS),1)
+test: test-sanitize
+endif
+endif
+test-sanitize:
+	@$(MAKE) --no-print-directory -j$(JOBS) SANITIZE=address,undefined build/asan/tests/unit_tests build/asan/tests/integration_tests
+	@echo "== ASan+UBSan (build/asan)"
+	@$(SAN_ENV) tests/run_suites.sh build/asan/tests/unit_tests build/asan/tests/integration_tests
+
+# The daemon's threads: the loop, the worker, the replay cameras' feeders.
+TSAN_UNIT_FILTER := FrameRing*:Worker*:ScanStore*:ScanHook*:StoreFaultHook*:ControlProtocol*:HalReplay*:Replay*
+test-tsan:
+	@$(MAKE) --no-print-directory -j$(JOBS) SANITIZE=thread build/tsan/tests/unit_tests build/tsan/tests/system_tests
+	@$(SAN_ENV) build/tsan/tests/unit_tests --gtest_filter='$(TSAN_UNIT_FILTER)' && \
+	  $(SAN_ENV) tests/run_suites.sh build/tsan/tests/system_tests
+
+FUZZ_CXX ?= clang++-16
+FUZZ_SECONDS ?= 300
+FUZZ_TIMEOUT ?= 10
+FUZZ_JOBS ?= 1
+FUZZ_SRC := $(wildcard tests/fuzz/*_fuzz.cpp)
+FUZZ_BINS := $(patsubst tests/fuzz/%.cpp,$(BUILD)/fuzz/%,$(FUZZ_SRC))
+fuzz-build: $(FUZZ_BINS) $(BUILD)/fuzz/make_seeds
+$(BUILD)/fuzz/%_fuzz: $(BUILD)/obj/tests/fuzz/%_fuzz.o $(ALL_LIBS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -fsanitize=fuzzer -o $@ $< $(ALL_LIBS) $(LINK_LIBS)
+$(BUILD)/fuzz/make_seeds: $(BUILD)/obj/tests/fuzz/make_seeds.o $(ALL_LIBS)
+	@mkdir -p $(@D)
+	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $< $(ALL_LIBS) $(LINK_LIBS)
+fuzz:
+	@command -v $(FUZZ_CXX) >/dev/null || { echo "fuzz: $(FUZZ_CXX) not found: apt-get install clang-16 libclang-rt-16-dev"; exit 1; }
+	@$(MAKE) --no-print-directory -j$(JOBS) CXX=$(FUZZ_CXX) SANITIZE=fuzzer-no-link,address,undefined fuzz-build
+	@$(MAKE) --no-print-directory -j$(JOBS) $(BIN_CLI)
+	@tests/fuzz/run.sh build/fuzz $(BIN_CLI) $(FUZZ_SECONDS) $(FUZZ_TIMEOUT) $(FUZZ_JOBS)
+
+SOAK_CAPTURES ?= 2000
+SOAK_LEAK_CAPTURES ?= 50
+soak:
+	@$(MAKE) --no-print-directory -j$(JOBS) $(BIN_CLI) $(BIN_DAEMON)
+	@$(MAKE) --no-print-directory -j$(JOBS) SANITIZE=address,undefined build/asan/bin/boothscand
+	@tests/soak/soak.sh $(BUILD) $(SOAK_CAPTURES) build/asan $(SOAK_LEAK_CAPTURES)
+# ---------------------------------------------------------------- end reliability
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
