@@ -19,8 +19,8 @@ SHELL := /bin/bash
 # SANITIZE=... builds into its own object tree (never mixed with the plain
 # build): address[,undefined] -> build/asan, thread -> build/tsan, else
 # build/san-<list>. UBSan stops at the first report (CI must fail on it).
-ifneq ($(SANITIZE),)
 rel_comma := ,
+ifneq ($(SANITIZE),)
 BUILD ?= build/$(or $(if $(findstring fuzzer,$(SANITIZE)),fuzz),$(if $(filter address address$(rel_comma)undefined undefined$(rel_comma)address,$(SANITIZE)),asan),$(if $(filter thread,$(SANITIZE)),tsan),san-$(subst $(rel_comma),-,$(SANITIZE)))
 # -O1 keeps sanitizer reports readable and halves the build time of -O2.
 OPT ?= -O1 -g
@@ -339,19 +339,32 @@ FUZZ_TIMEOUT ?= 10
 FUZZ_JOBS ?= 1
 FUZZ_SRC := $(wildcard tests/fuzz/*_fuzz.cpp)
 FUZZ_BINS := $(patsubst tests/fuzz/%.cpp,$(BUILD)/fuzz/%,$(FUZZ_SRC))
-fuzz-build: $(FUZZ_BINS) $(BUILD)/fuzz/make_seeds
-$(BUILD)/fuzz/%_fuzz: $(BUILD)/obj/tests/fuzz/%_fuzz.o $(ALL_LIBS)
-	@mkdir -p $(@D)
-	@$(if $(Q),echo "  LD      $@")
-	$(Q)$(CXX) $(LDFLAGS_ALL) -fsanitize=fuzzer -o $@ $< $(ALL_LIBS) $(LINK_LIBS)
-$(BUILD)/fuzz/make_seeds: $(BUILD)/obj/tests/fuzz/make_seeds.o $(ALL_LIBS)
-	@mkdir -p $(@D)
-	$(Q)$(CXX) $(LDFLAGS_ALL) -o $@ $< $(ALL_LIBS) $(LINK_LIBS)
+# Each target links only the sources it exercises (a whole instrumented build
+# is long on a shared machine); the reconstruction needs all of core/.
+FUZZ_IMAGE := core/image_io.cpp core/atomic_file.cpp core/error.cpp core/frame.cpp
+FUZZ_DEPS_control_protocol := daemon/control_protocol.cpp core/error.cpp
+FUZZ_DEPS_config := $(CONFIG_SRC) core/error.cpp
+FUZZ_DEPS_recording_json := core/recording.cpp $(FUZZ_IMAGE)
+FUZZ_DEPS_image_decode := $(FUZZ_IMAGE)
+FUZZ_DEPS_pixel_formats := hal/pixel_formats.cpp $(FUZZ_IMAGE)
+FUZZ_DEPS_reconstruct := $(CORE_SRC)
+FUZZ_DEPS_make_seeds := core/recording.cpp $(FUZZ_IMAGE)
+FUZZ_LIBS := $(OPENCV_LIBS) $(OPENMESH_LIBS) $(call pkg_libs,libpng libturbojpeg tomlplusplus) -lpthread
+define fuzz_rule
+$(BUILD)/fuzz/$(1): $(BUILD)/obj/tests/fuzz/$(1).o $(call obj,$(FUZZ_DEPS_$(1:_fuzz=)))
+	@mkdir -p $$(@D)
+	@$$(if $$(Q),echo "  LD      $$@")
+	$$(Q)$$(CXX) $$(LDFLAGS_ALL) $(if $(filter make_seeds,$(1)),,-fsanitize=fuzzer) -o $$@ $$^ $$(FUZZ_LIBS)
+endef
+$(foreach t,$(patsubst tests/fuzz/%.cpp,%,$(FUZZ_SRC)) make_seeds,$(eval $(call fuzz_rule,$(t))))
+# FUZZ_TARGETS=control_protocol,config ... builds and runs only those.
+FUZZ_TARGETS ?=
+fuzz-build: $(if $(FUZZ_TARGETS),$(foreach t,$(subst $(rel_comma), ,$(FUZZ_TARGETS)),$(BUILD)/fuzz/$(t)_fuzz),$(FUZZ_BINS)) $(BUILD)/fuzz/make_seeds
 fuzz:
 	@command -v $(FUZZ_CXX) >/dev/null || { echo "fuzz: $(FUZZ_CXX) not found: apt-get install clang-16 libclang-rt-16-dev"; exit 1; }
-	@$(MAKE) --no-print-directory -j$(JOBS) CXX=$(FUZZ_CXX) SANITIZE=fuzzer-no-link,address,undefined fuzz-build
+	@$(MAKE) --no-print-directory -j$(JOBS) CXX=$(FUZZ_CXX) SANITIZE=fuzzer-no-link,address,undefined FUZZ_TARGETS=$(FUZZ_TARGETS) fuzz-build
 	@$(MAKE) --no-print-directory -j$(JOBS) $(BIN_CLI)
-	@tests/fuzz/run.sh build/fuzz $(BIN_CLI) $(FUZZ_SECONDS) $(FUZZ_TIMEOUT) $(FUZZ_JOBS)
+	@tests/fuzz/run.sh build/fuzz $(BIN_CLI) $(FUZZ_SECONDS) $(FUZZ_TIMEOUT) $(FUZZ_JOBS) $(FUZZ_TARGETS)
 
 SOAK_CAPTURES ?= 2000
 SOAK_LEAK_CAPTURES ?= 50

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# tests/fuzz/run.sh FUZZ_BUILD CLI SECONDS TIMEOUT [JOBS]
+# tests/fuzz/run.sh FUZZ_BUILD CLI SECONDS TIMEOUT [JOBS [TARGET,TARGET...]]
 # Seeds (tests/fuzz/corpus/<target>/ plus make_seeds from a synth recording,
 # the example config and the README) into FUZZ_BUILD/corpus/<target>/, then
 # runs every FUZZ_BUILD/fuzz/*_fuzz for SECONDS with TIMEOUT s per input,
@@ -8,7 +8,7 @@
 # when any target found a crash, a hang or a sanitizer report.
 set -uo pipefail
 fb=${1:?usage: run.sh FUZZ_BUILD CLI SECONDS TIMEOUT [JOBS]}
-cli=${2:?} seconds=${3:-300} timeout=${4:-10} jobs=${5:-1}
+cli=${2:?} seconds=${3:-300} timeout=${4:-10} jobs=${5:-1} only=${6:-}
 rec="$fb/seed-recording"
 [ -f "$rec/recording.json" ] || "$cli" synth --scenario arm-across --seed 1 --size 160x120 --frames 3 -o "$rec" >/dev/null ||
   { echo "fuzz: cannot write the seed recording"; exit 1; }
@@ -32,6 +32,8 @@ run_one() {
 }
 fail=0 running=0
 for bin in "$fb"/fuzz/*_fuzz; do
+  t=$(basename "$bin"); t=${t%_fuzz}
+  [ -n "$only" ] && [[ ",$only," != *",$t,"* ]] && continue
   run_one "$bin" &
   running=$((running + 1))
   if [ "$running" -ge "$jobs" ]; then wait -n || fail=1; running=$((running - 1)); fi
