@@ -327,7 +327,7 @@ test-sanitize:
 	@$(SAN_ENV) tests/run_suites.sh build/asan/tests/unit_tests build/asan/tests/integration_tests
 
 # The daemon's threads: the loop, the worker, the replay cameras' feeders.
-TSAN_UNIT_FILTER := FrameRing*:Worker*:ScanStore*:ScanHook*:StoreFaultHook*:ControlProtocol*:HalReplay*:Replay*
+TSAN_UNIT_FILTER := FrameRing*:FramePairing*:ScanStore*:ScanId*:ScanHook*:StoreFaultHook*:*StoreFault*:*StoreLateFault*:ControlProtocol*:ReplayCamera*:CaptureHealth*:Debouncer*
 test-tsan:
 	@$(MAKE) --no-print-directory -j$(JOBS) SANITIZE=thread build/tsan/tests/unit_tests build/tsan/tests/system_tests
 	@$(SAN_ENV) build/tsan/tests/unit_tests --gtest_filter='$(TSAN_UNIT_FILTER)' && \
