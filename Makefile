@@ -333,6 +333,8 @@ test-tsan:
 	@$(SAN_ENV) build/tsan/tests/unit_tests --gtest_filter='$(TSAN_UNIT_FILTER)' && \
 	  $(SAN_ENV) tests/run_suites.sh build/tsan/tests/system_tests
 
+# Debian 12's clang 14 cannot compile libstdc++ 12's <expected>; clang 16 can.
+DEB_ALL += clang-16 libclang-rt-16-dev
 FUZZ_CXX ?= clang++-16
 FUZZ_SECONDS ?= 300
 FUZZ_TIMEOUT ?= 10
