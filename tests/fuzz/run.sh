@@ -14,6 +14,8 @@ rec="$fb/seed-recording"
   { echo "fuzz: cannot write the seed recording"; exit 1; }
 "$fb/fuzz/make_seeds" "$fb/seeds" "$rec" config/boothscan.toml README.md || exit 1
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# Symbolised reports (file:line) need llvm-symbolizer, which clang-16 does not put on the PATH.
+s=$(command -v llvm-symbolizer-16 || command -v llvm-symbolizer) && export ASAN_SYMBOLIZER_PATH=$s
 run_one() {
   local bin=$1 name target
   name=$(basename "$bin"); target=${name%_fuzz}
