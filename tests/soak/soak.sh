@@ -56,7 +56,18 @@ capture() {
 
 rss_kb() { awk '/^VmRSS:/ {print $2}' "/proc/$pid/status"; }
 threads() { awk '/^Threads:/ {print $2}' "/proc/$pid/status"; }
-fds() { ls "/proc/$pid/fd" | wc -l; }
+# The replay camera opens each frame's PNG and the worker its output files
+# while idle frames stream in: one sample can catch such a file open. The
+# minimum over ten samples 50 ms apart is what stays open.
+fds() {
+  local min=100000 n
+  for _ in $(seq 10); do
+    n=$(ls "/proc/$pid/fd" | wc -l)
+    [ "$n" -lt "$min" ] && min=$n
+    sleep 0.05
+  done
+  echo "$min"
+}
 
 fail=0
 start_daemon "$build/bin/boothscand" "$work/soak" || exit 1
