@@ -322,7 +322,8 @@ test: test-sanitize
 endif
 endif
 test-sanitize:
-	@$(MAKE) --no-print-directory -j$(JOBS) SANITIZE=address,undefined build/asan/tests/unit_tests build/asan/tests/integration_tests
+	@$(MAKE) --no-print-directory -j$(JOBS) SANITIZE=address,undefined build/asan/tests/unit_tests build/asan/tests/integration_tests \
+	  build/asan/bin/boothscan
 	@echo "== ASan+UBSan (build/asan)"
 	@$(SAN_ENV) tests/run_suites.sh build/asan/tests/unit_tests build/asan/tests/integration_tests
 
