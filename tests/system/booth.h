@@ -137,6 +137,31 @@ class Booth {
     fs::permissions(config_path(), fs::perms::owner_read | fs::perms::owner_write);
   }
 
+  // An environment variable for the next start()s ("" removes it again).
+  void set_env(const std::string& name, const std::string& value) {
+    if (value.empty()) env_.erase(name);
+    else env_[name] = value;
+  }
+
+  // SIGKILL (a power cut, as far as the store can tell) and reap.
+  void kill_now() {
+    if (pid_ <= 0) return;
+    ::kill(pid_, SIGKILL);
+    ::waitpid(pid_, nullptr, 0);
+    pid_ = -1;
+  }
+
+  // True while the daemon process has not exited (reaps it when it has);
+  // `signal` gets the terminating signal of a reaped daemon, 0 for an exit.
+  bool alive(int* signal = nullptr) {
+    if (pid_ <= 0) return false;
+    int status = 0;
+    if (::waitpid(pid_, &status, WNOHANG) != pid_) return true;
+    pid_ = -1;
+    if (signal) *signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+    return false;
+  }
+
   // A listening socket at control.socket, passed to the next start() as
   // systemd's socket activation passes one (LISTEN_FDS=1, fd 3).
   void pass_listen_socket() {
@@ -186,6 +211,8 @@ class Booth {
       else ::unsetenv("NOTIFY_SOCKET");
       ::unsetenv("LISTEN_FDS");
       ::unsetenv("LISTEN_PID");
+      ::unsetenv("BOOTHSCAN_TEST_STORE_FAULT");
+      for (auto& [k, v] : env_) ::setenv(k.c_str(), v.c_str(), 1);
       if (listen_fd_ >= 0) {  // socket activation: the listening socket as fd 3 (SD_LISTEN_FDS_START)
         if (listen_fd_ != 3) ::dup2(listen_fd_, 3);
         ::fcntl(3, F_SETFD, 0);
@@ -297,6 +324,7 @@ class Booth {
   boothscan::test::TempDir dir_;
   fs::path socket_;
   fs::path scans_;
+  std::map<std::string, std::string> env_;
   fs::path notify_path_;
   int notify_fd_ = -1;
   int listen_fd_ = -1;
