@@ -259,10 +259,9 @@ class Booth {
       return nullptr;
     }
     const std::string out = line + "\n";
-    if (::send(fd, out.data(), out.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(out.size())) {
-      ::close(fd);
-      return nullptr;
-    }
+    // A daemon that refuses the peer answers at once and closes: the send may
+    // then fail (EPIPE) while the answer already waits to be read.
+    (void)::send(fd, out.data(), out.size(), MSG_NOSIGNAL);
     std::string in;
     const auto end = Clock::now() + timeout;
     while (in.find('\n') == std::string::npos && Clock::now() < end) {
