@@ -113,6 +113,46 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
       }
     }
 
+    // Flying pixels: at a depth edge a sensor mixes the two surfaces into
+    // values between them, a line of pixels that agree with neither side.
+    // The median cannot tell such a line from an edge, and with a wall behind
+    // the person the mixed values pass the background test and make the
+    // outline look like a curtain. A pixel lying between its neighbours'
+    // depths is dropped unless enough of them agree with it.
+    if (p.flying_min_neighbours > 0) {
+      gated.copyTo(median);  // scratch (same size and type, no allocation): the values before rejection
+      for (int y = 0; y < h; ++y) {
+        const auto* row = median.ptr<std::uint16_t>(y);
+        auto* dst = gated.ptr<std::uint16_t>(y);
+        for (int x = 0; x < w; ++x) {
+          const int d = row[x];
+          if (d == 0) continue;
+          const int tol = std::max(p.flying_tol_mm, d * p.flying_tol_per_mille / 1000);
+          int agree = 0, nearer = 0, farther = 0;
+          for (int dy = -1; dy <= 1; ++dy) {
+            const int yy = y + dy;
+            if (yy < 0 || yy >= h) continue;
+            const auto* nrow = median.ptr<std::uint16_t>(yy);
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int xx = x + dx;
+              if ((dx == 0 && dy == 0) || xx < 0 || xx >= w) continue;
+              const int q = nrow[xx];
+              agree += q != 0 && std::abs(q - d) <= tol;
+              nearer += q != 0 && q < d - tol;
+              farther += q == 0 || q > d + tol;
+            }
+          }
+          // Only a value between two surfaces (neighbours both nearer and
+          // farther, "no depth" counting as far) is a mixed pixel; a lone
+          // spike or dip on a surface is the median's.
+          if (agree < p.flying_min_neighbours && nearer > 0 && farther > 0) {
+            dst[x] = 0;
+            ++stats.flying_px;
+          }
+        }
+      }
+    }
+
     if (p.median_px > 1)
       cv::medianBlur(gated, median, p.median_px);
     else

@@ -30,11 +30,20 @@ struct DepthFilterParams {
   int median_px = 5;            // 1 (off), 3 or 5: cv::medianBlur aperture on CV_16U
   int close_px = 5;             // odd, 1 (off) .. 15: closing disc diameter
   int fill_max_step_mm = 60;    // window depth spread above which a hole pixel stays 0
+  // Flying-pixel rejection before the median: a pixel with fewer than
+  // flying_min_neighbours of its 8 neighbours within tol = max(flying_tol_mm,
+  // depth * flying_tol_per_mille / 1000) of its depth, and with neighbours
+  // both nearer and farther than that (no depth counts as farther), is set to
+  // 0 (flying_min_neighbours 0 = off).
+  int flying_min_neighbours = 2;
+  int flying_tol_mm = 30;
+  int flying_tol_per_mille = 15;
 };
 
 struct DepthFilterStats {
   int gated_px = 0;           // set to 0 by the range gate
   int bad_px = 0;             // set to 0 by the bad-pixel mask
+  int flying_px = 0;          // set to 0 as flying (mixed) pixels
   int median_dropped_px = 0;  // valid after gating, 0 after the median (salt, thin spurs)
   int filled_px = 0;          // restored by the closing
 };
