@@ -107,7 +107,14 @@ TEST_P(CrashAtCommitStep, RestartShowsTheScanWholeOrNotAtAll) {
   ASSERT_NO_FATAL_FAILURE(b.start_ready());
   const json first = capture_wait(b);
   ASSERT_TRUE(first.value("ok", false)) << first.dump() << "\nlog:\n" << b.log();
-  const json second = b.request(R"({"cmd":"capture","wait":true})");
+  // Right after a scan the ring may hold no frame pair yet (not_ready): ask
+  // again until the capture is taken.
+  json second = b.request(R"({"cmd":"capture","wait":true})");
+  for (const auto until = Clock::now() + std::chrono::seconds(10);
+       second.is_object() && second.value("error", "") == "not_ready" && Clock::now() < until;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    second = b.request(R"({"cmd":"capture","wait":true})");
+  }
   EXPECT_TRUE(second.is_null()) << "the daemon answered although it should have died: " << second.dump();
   int sig = 0;
   const auto end = Clock::now() + kScanTimeout;
