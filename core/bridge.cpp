@@ -50,6 +50,15 @@ std::uint8_t BridgeBuilder::vote(const Mesh& mesh, const CurtainMarks& marks, Me
   return static_cast<std::uint8_t>(*best == 0 ? 0 : best - votes_.begin());
 }
 
+void BridgeBuilder::push(Mesh::VertexHandle v, bool bridge_after) {
+  // Counts past the limit too, so emit() can report the true length.
+  if (out_count_ <= max_loop_) {
+    out_[out_count_] = v;
+    out_bridge_[out_count_] = bridge_after ? 1 : 0;
+  }
+  ++out_count_;
+}
+
 void BridgeBuilder::emit(std::uint8_t occluder, Mesh::HalfedgeHandle first, bool bridged, const BridgeParams& params,
                          BridgeStats& stats) {
   const std::size_t n = out_count_;
@@ -126,16 +135,11 @@ Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& mar
       visited(h) = 1;
       const auto p = mesh.data(mesh.from_vertex_handle(h)).pixel, q = mesh.data(mesh.to_vertex_handle(h)).pixel;
       area2 += static_cast<double>(p[0]) * q[1] - static_cast<double>(q[0]) * p[1];
-      if (out_count_ <= max_loop_) {
-        out_[out_count_] = mesh.from_vertex_handle(h);
-        out_bridge_[out_count_] = 0;
-      }
-      ++out_count_;
+      push(mesh.from_vertex_handle(h), false);
       h = mesh.next_halfedge_handle(h);
     } while (h != h0 && out_count_ <= max_halfedges_);
     out_overflow_ = out_count_ > max_loop_;
     if (area2 >= 0.0) continue;
-    std::fill(votes_.begin(), votes_.end(), std::uint16_t{0});
     emit(vote(mesh, marks, h0, static_cast<int>(std::min(out_count_, max_halfedges_))), h0, false, params, stats);
   }
 
@@ -159,11 +163,7 @@ Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& mar
       // The chain's vertices but its last: from_vertex of each halfedge.
       auto h = chain.first;
       for (int k = 0; k < chain.edges; ++k) {
-        if (out_count_ <= max_loop_) {
-          out_[out_count_] = mesh.from_vertex_handle(h);
-          out_bridge_[out_count_] = 0;
-        }
-        ++out_count_;
+        push(mesh.from_vertex_handle(h), false);
         h = mesh.next_halfedge_handle(h);
       }
       const auto end = mesh.to_vertex_handle(chain.last);
@@ -182,23 +182,11 @@ Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& mar
       if (next == chains_.size() || best > params.max_bridge_px || home <= best) {
         // Close the loop: back to its own start, by a bridge edge unless the
         // chain already arrived there.
-        if (end != loop_start) {
-          if (out_count_ <= max_loop_) {
-            out_[out_count_] = end;
-            out_bridge_[out_count_] = 1;
-          }
-          ++out_count_;
-        }
+        if (end != loop_start) push(end, true);
         break;
       }
       // Bridge to the next chain (no edge when it starts where this ends).
-      if (end != mesh.from_vertex_handle(chains_[next].first)) {
-        if (out_count_ <= max_loop_) {
-          out_[out_count_] = end;
-          out_bridge_[out_count_] = 1;
-        }
-        ++out_count_;
-      }
+      if (end != mesh.from_vertex_handle(chains_[next].first)) push(end, true);
       c = next;
     }
     out_overflow_ = out_count_ > max_loop_;

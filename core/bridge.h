@@ -86,6 +86,8 @@ class BridgeBuilder {
   };
   bool on_body_boundary(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle h) const;
   std::uint8_t vote(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle first, int edges);
+  // Appends one vertex to the loop under construction (out_, out_bridge_).
+  void push(Mesh::VertexHandle v, bool bridge_after);
   // Appends the next loop from out_ (out_count_ entries) to loops_.
   void emit(std::uint8_t occluder, Mesh::HalfedgeHandle first, bool bridged, const BridgeParams& params,
             BridgeStats& stats);
