@@ -15,16 +15,21 @@
 
 namespace boothscan::core {
 
-std::string iso8601_utc(std::chrono::system_clock::time_point time) {
+UtcTime utc_time(std::chrono::system_clock::time_point time) {
   using namespace std::chrono;
   const auto ms = duration_cast<milliseconds>(time.time_since_epoch()).count();
   const std::time_t secs = static_cast<std::time_t>(ms >= 0 ? ms / 1000 : (ms - 999) / 1000);
-  const int millis = static_cast<int>(ms - static_cast<long long>(secs) * 1000);
-  std::tm tm{};
-  ::gmtime_r(&secs, &tm);
+  UtcTime t;
+  t.millis = static_cast<int>(ms - static_cast<long long>(secs) * 1000);
+  ::gmtime_r(&secs, &t.tm);
+  return t;
+}
+
+std::string iso8601_utc(std::chrono::system_clock::time_point time) {
+  const UtcTime t = utc_time(time);
   char buf[96];
-  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1,
-                tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, millis);
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", t.tm.tm_year + 1900, t.tm.tm_mon + 1,
+                t.tm.tm_mday, t.tm.tm_hour, t.tm.tm_min, t.tm.tm_sec, t.millis);
   return buf;
 }
 

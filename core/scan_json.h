@@ -25,6 +25,7 @@
 #pragma once
 
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <string>
 
@@ -58,6 +59,14 @@ struct ScanMeta {
 
 // The JSON text (pretty-printed, keys in the order above, newline-terminated).
 std::string scan_json_text(const ScanMeta& meta);
+
+// A time as UTC calendar fields and milliseconds, rounded toward the past
+// (also before 1970), for the formats below and for scan ids.
+struct UtcTime {
+  std::tm tm{};
+  int millis = 0;  // 0..999
+};
+UtcTime utc_time(std::chrono::system_clock::time_point time);
 
 // ISO 8601 UTC with milliseconds: "2026-12-14T22:30:15.042Z".
 std::string iso8601_utc(std::chrono::system_clock::time_point time);

@@ -123,15 +123,10 @@ std::string ScanStore::id_time(std::string_view id) {
 }
 
 Result<std::string> ScanStore::new_id(std::chrono::system_clock::time_point now) {
-  using namespace std::chrono;
-  const auto ms = duration_cast<milliseconds>(now.time_since_epoch()).count();
-  const std::time_t secs = static_cast<std::time_t>(ms >= 0 ? ms / 1000 : (ms - 999) / 1000);
-  const int millis = static_cast<int>(ms - static_cast<long long>(secs) * 1000);
-  std::tm tm{};
-  ::gmtime_r(&secs, &tm);
+  const core::UtcTime t = core::utc_time(now);
   char base[96];
-  std::snprintf(base, sizeof base, "%04d%02d%02d-%02d%02d%02d-%03d", tm.tm_year + 1900, tm.tm_mon + 1,
-                tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, millis);
+  std::snprintf(base, sizeof base, "%04d%02d%02d-%02d%02d%02d-%03d", t.tm.tm_year + 1900, t.tm.tm_mon + 1,
+                t.tm.tm_mday, t.tm.tm_hour, t.tm.tm_min, t.tm.tm_sec, t.millis);
   std::lock_guard lock(mutex_);
   for (int suffix = 0; suffix <= 99; ++suffix) {
     std::string id = base;
