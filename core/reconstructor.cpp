@@ -10,6 +10,7 @@
 #include "core/image_io.h"
 #include "core/lift.h"
 #include "core/triangulate.h"
+#include "core/vertex_split.h"
 
 namespace boothscan::core {
 namespace {
@@ -66,6 +67,7 @@ struct Reconstructor::Impl {
   BridgeBuilder bridge;
   HoleFiller filler;
   CollapsedAreaRepair repair;
+  VertexSplitter splitter;
   Smoother smoother;
 
   DepthImage filtered;  // stage 1 output
@@ -103,6 +105,7 @@ struct Reconstructor::Impl {
         bridge(l),
         filler(l),
         repair(l),
+        splitter(l),
         smoother(l),
         filtered(l.max_width, l.max_height),
         masked(l.max_width, l.max_height),
@@ -264,15 +267,23 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   // off the surface it bounds; at the body's flanks, where the surface runs
   // almost along the rays, that is several millimetres. Its 3D position is
   // taken from the pixel its depth came from (the vertex keeps its contour
-  // pixel for the 2D stages).
+  // pixel for the 2D stages). Neighbouring contour points can read the same
+  // pixel, and one point for both would give zero-area faces; so the vertex
+  // sits off that pixel's centre toward its contour point by d / (10 (|d|inf + 1))
+  // (d = contour point - pixel): under a pixel, and different for different
+  // contour points.
   {
     const auto vertex_of = lifter.vertex_of_point();
     for (int i = 0; i < n_contour; ++i) {
       const auto vh = vertex_of[static_cast<std::size_t>(i)];
       if (!vh.is_valid()) continue;
       const PixelPoint q = boundary_pixel[static_cast<std::size_t>(i)];
+      const PixelPoint c = points[static_cast<std::size_t>(i)];
+      const double dx = c.x - q.x, dy = c.y - q.y;
+      const double shrink = 0.1 / (std::max(std::abs(dx), std::abs(dy)) + 1.0);
+      const double u = q.x + dx * shrink, v = q.y + dy * shrink;
       const double z = mesh.point(vh)[2];
-      mesh.set_point(vh, Mesh::Point((q.x - k.cx) * z / k.fx, (q.y - k.cy) * z / k.fy, z));
+      mesh.set_point(vh, Mesh::Point((u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z));
     }
   }
   stats.samples = *kept;
@@ -307,6 +318,10 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   auto repaired = repair.run(mesh, curtain.marks(), params.repair);
   if (!repaired) return std::unexpected(repaired.error());
   stats.repair_triangles = repaired->notches_closed;
+  auto split = splitter.run(mesh);
+  if (!split) return std::unexpected(split.error());
+  stats.vertices_split = split->vertices_split;
+  stats.vertices_left_nonmanifold = split->left;
   stats.timings[Stage::Repair] = ms_since(t);
 
   // 10. smooth
