@@ -222,6 +222,7 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   part_n_.assign(max_holes_, 0);
   left_at_.assign(max_holes_ * max_frames_, -1);
   stable_.assign(max_holes_, 0);
+  first_left_.assign(max_holes_, -1);
   prev_left_.assign(max_holes_, 0);
   oldest_.assign(max_holes_, -1);
   scratch_x_.assign(std::max({max_vertices_, nf, nb}), 0);
@@ -412,6 +413,7 @@ int Tracker::build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, co
     if (!roi.contains(cv::Point(x, y))) return;
     std::uint8_t& m = part.at<std::uint8_t>(y - roi.y, x - roi.x);
     if (m || !in_front(x, y)) return;
+    if (const int other = hole_map.at<std::uint8_t>(y, x); other != 0 && static_cast<std::size_t>(other) != k + 1) return;
     m = 255;
     queue_[tail++] = y * width_ + x;
   };
@@ -456,6 +458,23 @@ void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
   const int max_border = std::clamp(params.max_border_features, 0, kMaxBorderFeatures);
   const cv::Rect image(0, 0, width_, height_);
   int nf = 0, nb = 0;
+  // Every hole's own footprint first: the part in front of one hole (a
+  // forearm) may be flooded across another's (the other forearm touching
+  // it), and the first hole must not take the second's hidden surface.
+  for (std::size_t k = 0; k < n_holes_; ++k) {
+    const cv::Rect fp = hole_roi_[k];
+    region_roi_[k] = fp;
+    for (int y = fp.y; y < fp.y + fp.height; ++y) {
+      const std::uint8_t* hm = hole_map.ptr<std::uint8_t>(y);
+      std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y);
+      std::int16_t* src = src_map_buf_.ptr<std::int16_t>(y);
+      for (int x = fp.x; x < fp.x + fp.width; ++x)
+        if (static_cast<std::size_t>(hm[x]) == k + 1) {
+          reg[x] = static_cast<std::uint8_t>(k + 1);
+          src[x] = kUnseen;
+        }
+    }
+  }
   for (std::size_t k = 0; k < n_holes_; ++k) {
     feat_start_[k] = nf;
     border_start_[k] = nb;
@@ -475,16 +494,20 @@ void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
     // part, at the filled patch's depth where it has one, else the hole's
     // median depth.
     {
-      int x0 = roi.x + roi.width, y0 = roi.y + roi.height, x1 = roi.x - 1, y1 = roi.y - 1;
+      int x0 = fp.x, y0 = fp.y, x1 = fp.x + fp.width - 1, y1 = fp.y + fp.height - 1;
       for (int y = 0; y < roi.height; ++y) {
         const std::uint8_t* mk = mask.ptr<std::uint8_t>(y);
         std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y + roi.y) + roi.x;
         std::int16_t* src = src_map_buf_.ptr<std::int16_t>(y + roi.y) + roi.x;
         float* zh = zhid_buf_.ptr<float>(y + roi.y) + roi.x;
         for (int x = 0; x < roi.width; ++x) {
-          if (!mk[x] || reg[x]) continue;
-          reg[x] = static_cast<std::uint8_t>(k + 1);
-          src[x] = kUnseen;
+          if (!mk[x]) continue;
+          if (static_cast<std::size_t>(reg[x]) != k + 1 ||
+              static_cast<std::size_t>(hole_map.ptr<std::uint8_t>(y + roi.y)[x + roi.x]) != k + 1) {
+            if (reg[x]) continue;  // another hole's footprint or part
+            reg[x] = static_cast<std::uint8_t>(k + 1);
+            src[x] = kUnseen;
+          }
           if (zh[x] == 0) zh[x] = hole_zmed_[k];
           // Behind an occluding pixel the surface is at least part_margin_m
           // farther than the occluder: a spurious or nearer patch must not
@@ -846,6 +869,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
 
   for (std::size_t h = 0; h < n_holes_; ++h) {
     stable_[h] = 0;
+    first_left_[h] = -1;
     prev_left_[h] = -100;
     oldest_[h] = -1;
   }
@@ -954,7 +978,12 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
         // (older frames show nothing new).
         const int region_left = update_region(hole, k, depth, params);
         left_at_[h * max_frames_ + static_cast<std::size_t>(k)] = region_left;
-        stable_[h] = std::abs(region_left - prev_left_[h]) <= 2 ? stable_[h] + 1 : 0;
+        // Stable only once the occluder has moved off some of the region: at
+        // the end of a motion the arm rests for a few frames, and stopping
+        // then would leave most of the region unseen.
+        if (first_left_[h] < 0) first_left_[h] = region_left;
+        const bool revealed = first_left_[h] - region_left >= params.onset_min_px;
+        stable_[h] = revealed && std::abs(region_left - prev_left_[h]) <= 2 ? stable_[h] + 1 : 0;
         prev_left_[h] = region_left;
         oldest_[h] = k;
         if ((!left && region_left == 0) || stable_[h] >= params.stable_frames) hole_done_[h] = 1;

@@ -305,7 +305,7 @@ class Tracker {
   bool regions_ready_ = false;
   int capture_index_ = -1;
   std::vector<int> left_at_;               // unseen region pixels per (hole, frame), -1 = not looked at
-  std::vector<int> stable_, prev_left_, oldest_;
+  std::vector<int> stable_, prev_left_, oldest_, first_left_;
   static constexpr int kUnseenSearchPx = 80;  // as TextureParams::unseen_search_px
   std::vector<int> queue_;
   std::vector<cv::Point2f> part_pts_;
