@@ -183,6 +183,7 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   region_buf_.create(h, w, CV_8U);
   src_map_buf_.create(h, w, CV_16S);
   zhid_buf_.create(h, w, CV_32F);
+  stamp_buf_.create(h, w, CV_32S);
   region_roi_.assign(max_holes_, cv::Rect());
   queue_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
   for (auto& p : pyramid_) p.reserve(16);
@@ -221,6 +222,7 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   part_pts_.assign(max_holes_ * kPartSamples, {});
   part_n_.assign(max_holes_, 0);
   left_at_.assign(max_holes_ * max_frames_, -1);
+  overlap_at_.assign(max_holes_ * max_frames_, -1);
   stable_.assign(max_holes_, 0);
   first_left_.assign(max_holes_, -1);
   prev_left_.assign(max_holes_, 0);
@@ -703,6 +705,49 @@ int Tracker::update_region(int hole, int frame, DepthView depth, const TrackPara
   return left;
 }
 
+int Tracker::part_overlap(int hole, int frame, DepthView depth, const TrackParams& params) {
+  const std::size_t k = static_cast<std::size_t>(hole - 1);
+  const int b = feat_start_[k], n = feat_start_[k + 1] - b;
+  // Frame pixel -> capture pixel: the inverse of the sway map.
+  const Affine2& a = motion(hole, frame);
+  const float det = a.m[0] * a.m[4] - a.m[1] * a.m[3];
+  if (!(std::fabs(det) > 1e-6f)) return 0;
+  const float i0 = a.m[4] / det, i1 = -a.m[1] / det, i3 = -a.m[3] / det, i4 = a.m[0] / det;
+  const int r = std::max(1, params.overlap_radius_px);
+  const int stamp = frame * static_cast<int>(max_holes_) + static_cast<int>(k);
+  const double margin_mm = params.part_margin_m * 1000.0;
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!feat_alive_[static_cast<std::size_t>(b + i)]) continue;
+    const cv::Point2f q = feat_next_[static_cast<std::size_t>(b + i)];
+    const int qx = static_cast<int>(std::lround(q.x)), qy = static_cast<int>(std::lround(q.y));
+    for (int y = std::max(0, qy - r); y <= std::min(height_ - 1, qy + r); ++y)
+      for (int x = std::max(0, qx - r); x <= std::min(width_ - 1, qx + r); ++x) {
+        if ((x - qx) * (x - qx) + (y - qy) * (y - qy) > r * r) continue;
+        int& st = stamp_buf_.at<int>(y, x);
+        if (st == stamp) continue;
+        st = stamp;
+        // The surface the part hides in the capture frame (its region).
+        // Not visible body too: the part passing in front of its own upper
+        // arm, or of the hip on its way, is no onset of this occlusion
+        // (measured: onsets 2-5 frames early with it).
+        const float fx = static_cast<float>(x) - a.m[2], fy = static_cast<float>(y) - a.m[5];
+        const int cx = static_cast<int>(std::lround(i0 * fx + i1 * fy)), cy = static_cast<int>(std::lround(i3 * fx + i4 * fy));
+        if (cx < 0 || cy < 0 || cx >= width_ || cy >= height_) continue;
+        float zb = 0;
+        if (region_buf_.at<std::uint8_t>(cy, cx) == hole) zb = zhid_buf_.at<float>(cy, cx);
+        if (zb <= 0) continue;
+        float du, dv;
+        camera_.color_to_depth(static_cast<float>(x), static_cast<float>(y), zb, du, dv);
+        const int ix = static_cast<int>(std::lround(du)), iy = static_cast<int>(std::lround(dv));
+        if (ix < 0 || iy < 0 || ix >= depth.width || iy >= depth.height) continue;
+        const std::uint16_t d = depth.at(ix, iy);
+        if (d != 0 && d < zb * 1000.0 - margin_mm) ++count;
+      }
+  }
+  return count;
+}
+
 bool Tracker::recovered_pixel(int x, int y, int& frame, float& fx, float& fy) const noexcept {
   frame = kVisible;
   if (!regions_ready_ || x < 0 || y < 0 || x >= width_ || y >= height_ || n_holes_ == 0) return false;
@@ -782,6 +827,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     }
   std::fill_n(motion_valid_.begin(), max_holes_ * max_frames_, 0);
   std::fill_n(left_at_.begin(), max_holes_ * max_frames_, -1);
+  std::fill_n(overlap_at_.begin(), max_holes_ * max_frames_, -1);
   for (std::size_t k = 0; k < n_holes_; ++k) holes_[k] = HoleTrack{static_cast<int>(k + 1)};
   stats.holes = static_cast<int>(n_holes_);
 
@@ -816,6 +862,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   }
   build_footprints(mesh, frames, params, stats);
   header(region_buf_, width_, height_).setTo(0);
+  header(stamp_buf_, width_, height_).setTo(-1);
   header(src_map_buf_, width_, height_).setTo(kVisible);
 
   // Earlier usable frames, and whether any has depth.
@@ -919,6 +966,12 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
           ++alive;
         }
       ht.features_alive = alive;
+      bool fitted = false;
+      if (rule == SourceRule::Visibility && alive > 0 && !depth.empty()) {
+        fit_motion(hole, k, slot, params);
+        fitted = true;
+        overlap_at_[h * max_frames_ + static_cast<std::size_t>(k)] = part_overlap(hole, k, depth, params);
+      }
       const cv::Point2f fc = hole_f_[h * max_frames_ + static_cast<std::size_t>(c)];
       bool source_here = false;
       if (alive > 0) {
@@ -963,7 +1016,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
         fit_motion(hole, k, slot, params);
       }
       if (rule == SourceRule::Visibility && !depth.empty() && depth.width > 0) {
-        fit_motion(hole, k, slot, params);
+        if (!fitted) fit_motion(hole, k, slot, params);
         bool left = false;
         for (auto fh : mesh.faces()) {
           if (mesh.data(fh).hole != hole) continue;
@@ -1023,6 +1076,25 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
       // Hidden already in the oldest frame looked at: no onset within the sequence seen.
       if (onset >= 0 && onset > oldest_[h]) holes_[h].onset_frame = onset;
       else holes_[h].onset_frame = -1;
+      // The paper's onset where the part was tracked: the first frame in
+      // which the part lies over the body (eq. 4's scouting point reaching
+      // it), counted as onset_min_px pixels around the tracked features whose
+      // depth is nearer than the body surface the capture frame knows there.
+      // The region count above also moves when another part (the upper arm)
+      // passes over the region, which is no onset of this occluder.
+      int first = -1;
+      bool clear_before = false;
+      for (int i = n_processed - 1; i >= 1; --i) {
+        const int k = processed_[static_cast<std::size_t>(i)];
+        const int ov = overlap_at_[h * max_frames_ + static_cast<std::size_t>(k)];
+        if (ov < 0) continue;
+        if (ov < params.onset_min_px) clear_before = true;
+        else if (clear_before) {
+          first = k;
+          break;
+        }
+      }
+      if (first >= 0) holes_[h].onset_frame = first;
     }
   // The region maps: one frame per hole (Scout, Displacement), or the scout's
   // frame for pixels no depth saw (Visibility).

@@ -32,8 +32,12 @@
 // than the face by visible_near_m nor farther by visible_far_m; each face
 // takes the latest frame that saw it. The same test runs per pixel over the
 // hole's region (its footprint and the surface behind its occluding part):
-// recovered_pixel() gives it, and the onset is the earliest frame hiding
-// onset_min_px region pixels that only older frames show. SourceRule::Displacement needs no depth: the latest frame in
+// recovered_pixel() gives it. The onset (paper: the frame the part reaches
+// the body) is the first frame in which onset_min_px pixels around the
+// part's tracked features are nearer, by part_margin_m, than the surface the
+// part hides in the capture frame (after a frame with fewer); without tracked
+// features, the earliest frame hiding onset_min_px region pixels that only
+// older frames show. SourceRule::Displacement needs no depth: the latest frame in
 // which the tracked part has moved off its own capture footprint.
 //
 // Sway: between a source frame and the capture frame the body drifts. For each
@@ -151,10 +155,12 @@ struct TrackParams {
   // the colour around them. Off: measured worse on synth (the scout's onset
   // comes late when the arm eases in, and its frame still shows the arm).
   bool unseen_from_scout = false;
-  // Visibility: the onset is the earliest frame that hides this many region
-  // pixels only older frames show (the synth truth's definition, per region);
-  // a region is done when its unseen count stays put for stable_frames frames.
+  // Visibility: the onset is the first frame with this many part pixels over
+  // the hidden surface (or, untracked, hiding this many region pixels only
+  // older frames show); a region is done when its unseen count stays put for
+  // stable_frames frames after the part has uncovered some of it.
   int onset_min_px = 20;
+  int overlap_radius_px = 6;            // the part around each tracked feature, for the onset
   int stable_frames = 4;
   bool compensate_sway = true;          // map recovered UVs through the body's motion
   SwayModel sway_model = SwayModel::Affine;  // a turning torso foreshortens: affine fits it better
@@ -248,6 +254,7 @@ class Tracker {
   bool point_seen(float cu, float cv_, double z_m, const Affine2& a, DepthView depth,
                   const TrackParams& params) const noexcept;
   int update_region(int hole, int frame, DepthView depth, const TrackParams& params);
+  int part_overlap(int hole, int frame, DepthView depth, const TrackParams& params);
   bool face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
                  const TrackParams& params) const noexcept;
   float footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept;
@@ -301,9 +308,11 @@ class Tracker {
   // Hidden regions per capture pixel: hole id (0 = none), source frame (-1 /
   // -2 as face_frame()), hidden depth (metres).
   cv::Mat region_buf_, src_map_buf_, zhid_buf_;
+  cv::Mat stamp_buf_;                      // part_overlap(): pixel already counted for (frame, hole)
   std::vector<cv::Rect> region_roi_;
   bool regions_ready_ = false;
   int capture_index_ = -1;
+  std::vector<int> overlap_at_;            // part pixels over the body per (hole, frame), -1 = not looked at
   std::vector<int> left_at_;               // unseen region pixels per (hole, frame), -1 = not looked at
   std::vector<int> stable_, prev_left_, oldest_, first_left_;
   static constexpr int kUnseenSearchPx = 80;  // as TextureParams::unseen_search_px
