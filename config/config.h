@@ -88,10 +88,29 @@ struct CamerasConfig {
   friend bool operator==(const CamerasConfig&, const CamerasConfig&) = default;
 };
 
+// [replay.fault]: a camera fault injected into one replayed stream, for
+// tests of the daemon's fault handling (hal/fault_camera.h says what each
+// kind does). kind = none (the default) injects nothing.
+enum class FaultKind { None, Stop, Late, Truncate, Reorder, Vanish };
+enum class FaultStream { Depth, Color };
+
+struct ReplayFaultConfig {
+  FaultKind kind = FaultKind::None;       // "none", "stop", "late", "truncate", "reorder", "vanish"
+  FaultStream stream = FaultStream::Depth;  // "depth" or "color"
+  std::filesystem::path start_file;       // "" = count after_frames from the first open; else from when it exists
+  int after_frames = 30;                  // frames delivered before the fault, 0..1000000
+  int frames = 1;                         // truncate/reorder: frames affected, 1..1000000
+  int duration_ms = 3000;                 // stop: silence; vanish: time gone; 0 = for good, 0..3600000
+  int delay_ms = 500;                     // late: how late the queued frames arrive, 1..60000
+  int keep_percent = 50;                  // truncate: bytes delivered, percent of the frame's size, 0..99
+  friend bool operator==(const ReplayFaultConfig&, const ReplayFaultConfig&) = default;
+};
+
 struct ReplayConfig {
   std::filesystem::path recording;  // recording directory (core/recording.h); required with replay
   bool realtime = true;             // true: at the recorded timestamps; false: as fast as read
   bool loop = true;                 // start over at the end
+  ReplayFaultConfig fault;          // [replay.fault]
   friend bool operator==(const ReplayConfig&, const ReplayConfig&) = default;
 };
 

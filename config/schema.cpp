@@ -325,6 +325,11 @@ const std::vector<Choice<LogLevel>> kLogLevels = {{"debug", LogLevel::Debug},
                                                   {"warning", LogLevel::Warning},
                                                   {"err", LogLevel::Err}};
 
+const std::vector<Choice<FaultKind>> kFaultKinds = {{"none", FaultKind::None},         {"stop", FaultKind::Stop},
+                                                     {"late", FaultKind::Late},         {"truncate", FaultKind::Truncate},
+                                                     {"reorder", FaultKind::Reorder},   {"vanish", FaultKind::Vanish}};
+const std::vector<Choice<FaultStream>> kFaultStreams = {{"depth", FaultStream::Depth}, {"color", FaultStream::Color}};
+
 bool extrinsics_printed(const Config& c) { return !c.registration.registered; }
 
 std::vector<Field> build_fields() {
@@ -368,6 +373,17 @@ std::vector<Field> build_fields() {
   f.push_back(path_field("replay.recording", AT(replay.recording)));
   f.push_back(bool_field("replay.realtime", AT(replay.realtime)));
   f.push_back(bool_field("replay.loop", AT(replay.loop)));
+  // [replay.fault] is printed (and so enters the digest) only when a fault is set.
+  const auto fault_set = [](const Config& c) { return c.replay.fault.kind != FaultKind::None; };
+  f.push_back(enum_field("replay.fault.kind", AT(replay.fault.kind), kFaultKinds, "fault kind"));
+  f.push_back(enum_field("replay.fault.stream", AT(replay.fault.stream), kFaultStreams, "fault stream"));
+  f.push_back(path_field("replay.fault.start_file", AT(replay.fault.start_file)));
+  f.push_back(int_field("replay.fault.after_frames", AT(replay.fault.after_frames), 0, 1'000'000));
+  f.push_back(int_field("replay.fault.frames", AT(replay.fault.frames), 1, 1'000'000));
+  f.push_back(int_field("replay.fault.duration_ms", AT(replay.fault.duration_ms), 0, 3'600'000));
+  f.push_back(int_field("replay.fault.delay_ms", AT(replay.fault.delay_ms), 1, 60'000));
+  f.push_back(int_field("replay.fault.keep_percent", AT(replay.fault.keep_percent), 0, 99));
+  for (std::size_t i = f.size() - 8; i < f.size(); ++i) f[i].printed = fault_set;
 
   f.push_back(bool_field("registration.registered", AT(registration.registered)));
   f.push_back(int_field("registration.pair_tolerance_ms", AT(registration.pair_tolerance_ms), 0, 1000));
@@ -523,6 +539,8 @@ Result<void> check(const Config& c, const std::function<std::string(std::string_
                                                ": \"replay\" must be the backend of both cameras or of neither");
   if (depth.backend == Backend::Replay && c.replay.recording.empty())
     return invalid("replay.recording", "required (a recording directory) when the cameras use backend \"replay\"");
+  if (c.replay.fault.kind != FaultKind::None && depth.backend != Backend::Replay)
+    return invalid("replay.fault.kind", "a fault is injected into replayed cameras only (camera.*.backend = \"replay\")");
   if (auto ok = check_camera(depth, "camera.depth", where); !ok) return ok;
   if (auto ok = check_camera(color, "camera.color", where); !ok) return ok;
   if (depth.width > c.core.limits.max_width)

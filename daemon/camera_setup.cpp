@@ -64,7 +64,31 @@ hal::CameraSetup camera_setup(const config::Config& config) {
   s.libcamera_color.buffer_count = std::min(c.buffers, 16);
   s.libcamera_color.stall_timeout_ms = c.timeout_ms;
   s.replay = {config.replay.recording, config.replay.realtime, config.replay.loop};
+  s.fault = fault_params(config);
   return s;
+}
+
+hal::FaultParams fault_params(const config::Config& config) {
+  const auto& f = config.replay.fault;
+  hal::FaultParams p;
+  switch (f.kind) {
+    case config::FaultKind::None: p.kind = hal::FaultKind::None; break;
+    case config::FaultKind::Stop: p.kind = hal::FaultKind::Stop; break;
+    case config::FaultKind::Late: p.kind = hal::FaultKind::Late; break;
+    case config::FaultKind::Truncate: p.kind = hal::FaultKind::Truncate; break;
+    case config::FaultKind::Reorder: p.kind = hal::FaultKind::Reorder; break;
+    case config::FaultKind::Vanish: p.kind = hal::FaultKind::Vanish; break;
+  }
+  const bool depth = f.stream == config::FaultStream::Depth;
+  p.stream = depth ? hal::FaultStream::Depth : hal::FaultStream::Color;
+  p.start_file = f.start_file;
+  p.after_frames = f.after_frames;
+  p.frames = f.frames;
+  p.duration_ms = f.duration_ms;
+  p.delay_ms = f.delay_ms;
+  p.keep_percent = f.keep_percent;
+  p.stall_timeout_ms = depth ? config.camera.depth.timeout_ms : config.camera.color.timeout_ms;
+  return p;
 }
 
 std::optional<hal::GpioButtonParams> button_params(const config::Config& config) {

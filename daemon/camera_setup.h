@@ -21,8 +21,11 @@
 
 namespace boothscan::daemon {
 
-// camera.depth/.color and [replay] -> the backends and their parameters.
+// camera.depth/.color and [replay] (with [replay.fault]) -> the backends and their parameters.
 hal::CameraSetup camera_setup(const config::Config& config);
+
+// [replay.fault] (and the stream's camera.*.timeout_ms as its stall time) -> the fault layer.
+hal::FaultParams fault_params(const config::Config& config);
 
 // [trigger] gpio_chip/gpio_line/debounce_ms -> the button, or nullopt when
 // no gpio_chip is configured. A line given by offset becomes its decimal text.
