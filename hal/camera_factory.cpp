@@ -34,6 +34,12 @@ core::Result<Cameras> make_cameras(const CameraSetup& setup) {
                         "and rebuild)");
 #endif
   }
+  if (setup.fault.kind != FaultKind::None) {
+    if (setup.fault.stream == FaultStream::Depth)
+      out.depth = std::make_unique<FaultDepthCamera>(std::move(out.depth), setup.fault);
+    else
+      out.color = std::make_unique<FaultColorCamera>(std::move(out.color), setup.fault);
+  }
   return out;
 }
 

@@ -3,6 +3,7 @@
 // config/ maps the config file onto CameraSetup; the daemon and tools call
 // make_cameras() and see only DepthCamera/ColorCamera. When both streams are
 // replayed they share one ReplaySource (one clock, one recording.json read).
+// A fault (tests, hal/fault_camera.h) wraps its stream's camera.
 // Nothing is opened here: the caller opens and starts the cameras.
 #pragma once
 
@@ -10,6 +11,7 @@
 
 #include "core/error.h"
 #include "hal/camera.h"
+#include "hal/fault_camera.h"
 #include "hal/libcamera_color_camera.h"
 #include "hal/replay_camera.h"
 #include "hal/v4l2_camera.h"
@@ -26,6 +28,7 @@ struct CameraSetup {
   V4L2ColorParams v4l2_color;
   LibcameraColorParams libcamera_color;
   ReplayParams replay;
+  FaultParams fault;  // kind None: no fault layer; else the stream it names is wrapped in a FaultCamera
 };
 
 struct Cameras {
