@@ -124,6 +124,7 @@ std::string scan_json_text(const ScanMeta& meta) {
   j["occlusion"] = occlusion_json(tex);
   if (s.people_found > 1)
     j["note"] = std::to_string(s.people_found) + " people in view; the largest was modelled";
+  if (!meta.capture_warnings.empty()) j["capture_warnings"] = meta.capture_warnings;
   return j.dump(2) + "\n";
 }
 

@@ -18,6 +18,9 @@
 //                  "unseen_regions": [<region ids with faces no frame saw>],
 //                  "warnings": ["only the capture frame: hidden surface not recovered", ...]}}
 //
+// "capture_warnings": ["depth: frames up to 812 ms late", ...] follows, only
+// when the capture overlapped a camera fault (the scan was still written).
+//
 // "timings_ms" has one key per core::Stage (core::stage_name), in pipeline
 // order, plus "total". "occlusion_frame" is the colour-frame index the hidden
 // surface was textured from (the caller's ScanMeta::occlusion_frame, else the
@@ -27,6 +30,7 @@
 #include <chrono>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "core/reconstructor.h"
@@ -54,6 +58,9 @@ struct ScanMeta {
   CameraInfo camera;
   ReconstructStats stats;                 // timings and counts of the run
   int occlusion_frame = -1;                     // -1 = none
+  // Camera faults the capture's frames overlapped (late, dropped, corrupt
+  // frames); written as "capture_warnings": [...] when not empty.
+  std::vector<std::string> capture_warnings;
 };
 
 // The JSON text (pretty-printed, keys in the order above, newline-terminated).
