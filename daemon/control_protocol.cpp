@@ -262,6 +262,7 @@ std::string status_response(const StatusInfo& status) {
     failure["age_s"] = status.last_failure_age_s;
     out["last_failure"] = std::move(failure);
   }
+  out["camera_faults"] = status.camera_faults;
   return dump_line(with_ok(std::move(out)));
 }
 

@@ -143,11 +143,14 @@ struct StatusInfo {
   std::string last_failure_error;    // protocol error code, e.g. "io", "scan_failed"
   std::string last_failure_message;  // what failed and where
   double last_failure_age_s = 0;     // seconds since it failed
+  // Camera faults going on now, one per stream ("depth: 3 bad frame(s) ..."); empty = healthy.
+  std::vector<std::string> camera_faults;
 };
 
 // {"ok":true,"state":S,"busy":B,"detail":D,"background":{"set":B,"age_s":X},
 //  "last_scan":ID|null,"scans":N,"uptime_s":X,"version":V,
-//  "last_failure":{"scan":ID,"error":CODE,"message":M,"age_s":X}|null}
+//  "last_failure":{"scan":ID,"error":CODE,"message":M,"age_s":X}|null,
+//  "camera_faults":[TEXT,...]}
 std::string status_response(const StatusInfo& status);
 
 // {"ok":true,"scans":[{"id":..,"path":..,"time":..},...]}  (timings omitted in the list)
