@@ -25,6 +25,7 @@
 #include "daemon/log.h"
 #include "daemon/notify.h"
 #include "daemon/scan_hook.h"
+#include "daemon/scan_store.h"
 #include "daemon/state.h"
 #include "daemon/store_fault_hook.h"
 #include "daemon/worker.h"
@@ -33,6 +34,7 @@
 #include "hal/frame_pairing.h"
 #include "hal/gpio_button.h"
 #include "hal/gpio_led.h"
+#include "hal/stream_monitor.h"
 
 namespace boothscan::daemon {
 namespace {
@@ -50,6 +52,9 @@ constexpr Log kHook{"hook"};
 constexpr std::int64_t kTickUs = 100'000;        // housekeeping: countdown, stalls, reopen, LED, hooks
 constexpr std::int64_t kCalibrateTimeoutUs = 10'000'000;
 constexpr std::int64_t kAbandonAfterCancelUs = 5'000'000;  // a cancelled run() that does not return
+// A capture whose newest frame pair is older than this when it is frozen
+// cannot show the moment of the trigger (a stream stopped or fell behind).
+constexpr std::int64_t kStaleCaptureUs = 1'000'000;
 
 std::string errno_text(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
 
@@ -121,6 +126,9 @@ struct Daemon::Impl final : ControlHandler {
   core::DepthFrame discard_depth;  // a frame read with no free slot lands here and is dropped
   core::ColorFrame discard_color;
   std::uint64_t dropped_no_slot = 0;
+  // Fault episodes per stream (late, out of order, bad, stalled, lost), for
+  // the log, status and the check of each capture against its time window.
+  hal::StreamMonitor depth_health, color_health;
   std::int64_t started_us = 0;
 
   // The trigger being served (countdown, post frames, worker).
@@ -177,6 +185,8 @@ struct Daemon::Impl final : ControlHandler {
   void on_tick();
   void drain_pairs();
   void camera_lost(bool depth, std::string_view why);
+  void report_health(bool depth);
+  void fail_capture(const std::string& why);
   void set_state(State s, std::string why = {});
   void update_led();
   std::string status_text() const;
@@ -520,18 +530,28 @@ void Daemon::Impl::on_depth() {
   }
   auto& frame = ring->depth(slot);
   const hal::FrameStatus st = cameras.depth->read(frame);
+  const std::int64_t now = hal::monotonic_now_us();
   if (st == hal::FrameStatus::Ok) {
-    pairer->add_depth(slot, frame.t_us);
-    drain_pairs();
+    // The pairer needs each stream in time order: a frame stamped before its
+    // predecessor is dropped (and reported), never paired.
+    if (depth_health.frame(frame.t_us, now) == hal::StreamMonitor::Verdict::Reject) {
+      ring->release_depth(slot);
+    } else {
+      pairer->add_depth(slot, frame.t_us);
+      drain_pairs();
+    }
+    report_health(true);
     return;
   }
   ring->release_depth(slot);
+  if (st == hal::FrameStatus::BadFrame) depth_health.bad_frame(now);
   if (st == hal::FrameStatus::NoDevice || st == hal::FrameStatus::Unsupported) {
     camera_lost(true, cameras.depth->last_error());
   } else if (st == hal::FrameStatus::BadFrame) {
     if (depth_error_once.first(cameras.depth->last_error()))
       kCamera.warning("depth: %.*s", static_cast<int>(cameras.depth->last_error().size()),
                       cameras.depth->last_error().data());
+    report_health(true);
   }
 }
 
@@ -544,18 +564,26 @@ void Daemon::Impl::on_color() {
   }
   auto& frame = ring->color(slot);
   const hal::FrameStatus st = cameras.color->read(frame);
+  const std::int64_t now = hal::monotonic_now_us();
   if (st == hal::FrameStatus::Ok) {
-    pairer->add_color(slot, frame.t_us);
-    drain_pairs();
+    if (color_health.frame(frame.t_us, now) == hal::StreamMonitor::Verdict::Reject) {
+      ring->release_color(slot);
+    } else {
+      pairer->add_color(slot, frame.t_us);
+      drain_pairs();
+    }
+    report_health(false);
     return;
   }
   ring->release_color(slot);
+  if (st == hal::FrameStatus::BadFrame) color_health.bad_frame(now);
   if (st == hal::FrameStatus::NoDevice || st == hal::FrameStatus::Unsupported) {
     camera_lost(false, cameras.color->last_error());
   } else if (st == hal::FrameStatus::BadFrame) {
     if (color_error_once.first(cameras.color->last_error()))
       kCamera.warning("colour: %.*s", static_cast<int>(cameras.color->last_error().size()),
                       cameras.color->last_error().data());
+    report_health(false);
   }
 }
 
@@ -566,6 +594,8 @@ void Daemon::Impl::camera_lost(bool depth, std::string_view why) {
   std::string reason = std::string(depth ? "depth" : "colour") + ": " +
                        (why.empty() ? std::string("device lost") : std::string(why));
   if (once.first(reason)) kCamera.err("%s", reason.c_str());
+  (depth ? depth_health : color_health).lost(hal::monotonic_now_us());
+  report_health(depth);
   del_fd(cam.fd());
   cam.close();
   ok = false;
@@ -574,6 +604,9 @@ void Daemon::Impl::camera_lost(bool depth, std::string_view why) {
   pairer->flush();
   drain_pairs();
   pairer->clear();
+  // A capture between its trigger and its freeze cannot be completed from
+  // the frames before the loss: it fails, with its record.
+  if (pending.active && !pending.submitted) fail_capture(reason);
   if (config.daemon.exit_on_device_error) {
     kMain.err("exiting for a restart (daemon.exit_on_device_error)");
     exit_code = kDaemonExitDevice;
@@ -583,6 +616,26 @@ void Daemon::Impl::camera_lost(bool depth, std::string_view why) {
   next_reopen_us = hal::monotonic_now_us() + std::int64_t{config.daemon.reopen_interval_ms} * 1000;
   if (!state_is_busy(state) && state != State::Stopping) set_state(State::Degraded, reason);
   else detail = reason;
+}
+
+void Daemon::Impl::report_health(bool depth) {
+  hal::StreamMonitor& m = depth ? depth_health : color_health;
+  const std::string_view name = depth ? cameras.depth->name() : cameras.color->name();
+  const char* what = depth ? "depth" : "colour";
+  if (m.take_began())
+    kCamera.warning("%s (%.*s): camera fault: %s", what, static_cast<int>(name.size()), name.data(),
+                    m.describe(m.faults()).c_str());
+  if (m.take_ended())
+    kCamera.notice("%s (%.*s): recovered from a camera fault (%s)", what, static_cast<int>(name.size()), name.data(),
+                   m.describe(m.faults_since(0)).c_str());
+}
+
+void Daemon::Impl::fail_capture(const std::string& why) {
+  const core::Error error{core::Errc::Device, "scan " + pending.id + " failed: " + why};
+  if (auto recorded = storage->store().record_failure(pending.id, error); !recorded)
+    kStore.err("%s", recorded.error().message.c_str());
+  last_failure = {pending.id, error_code_name(ErrorCode::ScanFailed), error.message, hal::monotonic_now_us()};
+  finish_pending_error(ErrorCode::ScanFailed, error.message);
 }
 
 void Daemon::Impl::on_button() {
@@ -620,15 +673,23 @@ void Daemon::Impl::on_tick() {
   if (depth_ok && cameras.depth->check_stall(now) == hal::FrameStatus::Timeout) {
     kCamera.warning("depth: %.*s; restarting", static_cast<int>(cameras.depth->last_error().size()),
                     cameras.depth->last_error().data());
+    depth_health.stall(now);
+    report_health(true);
     pairer->flush();
     drain_pairs();
+    if (pending.active && !pending.submitted)
+      fail_capture("depth: " + std::string(cameras.depth->last_error()));
     if (!cameras.depth->restart()) camera_lost(true, cameras.depth->last_error());
   }
   if (color_ok && cameras.color->check_stall(now) == hal::FrameStatus::Timeout) {
     kCamera.warning("colour: %.*s; restarting", static_cast<int>(cameras.color->last_error().size()),
                     cameras.color->last_error().data());
+    color_health.stall(now);
+    report_health(false);
     pairer->flush();
     drain_pairs();
+    if (pending.active && !pending.submitted)
+      fail_capture("colour: " + std::string(cameras.color->last_error()));
     if (!cameras.color->restart()) camera_lost(false, cameras.color->last_error());
   }
   // reopen
@@ -757,6 +818,12 @@ std::optional<ProtocolError> Daemon::Impl::trigger(const char* source, ClientId 
   }
   if (!depth_ok || !color_ok) return ProtocolError{ErrorCode::NotReady, "not ready: " + (detail.empty() ? std::string(state_name(state)) : detail)};
   if (ring->pairs() == 0) return ProtocolError{ErrorCode::NotReady, "not ready: no frame pairs received yet"};
+  for (const bool d : {true, false}) {
+    const hal::StreamMonitor& m = d ? depth_health : color_health;
+    if (const std::uint32_t stalled = m.faults() & hal::kFaultStall)
+      return ProtocolError{ErrorCode::NotReady,
+                           std::string("not ready: ") + (d ? "depth" : "colour") + ": " + m.describe(stalled)};
+  }
   auto id = storage->new_id();
   if (!id) return ProtocolError{error_code_for(id.error().code), id.error().message};
   pending = {};
@@ -788,7 +855,32 @@ void Daemon::Impl::freeze_and_submit() {
     finish_pending_error(ErrorCode::NotReady, "not ready: too few frame pairs in the ring for a capture");
     return;
   }
+  // The capture against the camera faults of the time its frames cover: a
+  // stream that stalled or was lost meanwhile (or a newest pair too old to
+  // show the trigger) fails the scan with its record; late, dropped or
+  // corrupt frames around it are written as warnings into scan.json.
+  const int last = capture->size() - 1;
+  const std::int64_t first_us = std::min(capture->depth(0).t_us, capture->color(0).t_us);
+  const std::int64_t newest_us = std::max(capture->depth(last).t_us, capture->color(last).t_us);
+  const std::int64_t now = hal::monotonic_now_us();
+  const std::uint32_t depth_faults = depth_health.faults_since(first_us);
+  const std::uint32_t color_faults = color_health.faults_since(first_us);
+  constexpr std::uint32_t kBroken = hal::kFaultStall | hal::kFaultLost;
+  std::vector<std::string> warnings;
+  if (depth_faults) warnings.push_back("depth (" + std::string(cameras.depth->name()) + "): " + depth_health.describe(depth_faults));
+  if (color_faults) warnings.push_back("colour (" + std::string(cameras.color->name()) + "): " + color_health.describe(color_faults));
+  if (((depth_faults | color_faults) & kBroken) != 0 || now - newest_us > kStaleCaptureUs) {
+    ring->release_capture();
+    std::string why = "the capture overlapped a camera fault: ";
+    if (now - newest_us > kStaleCaptureUs)
+      warnings.push_back("the newest frame pair is " + std::to_string((now - newest_us) / 1000) + " ms old");
+    for (std::size_t i = 0; i < warnings.size(); ++i) why += (i ? "; " : "") + warnings[i];
+    fail_capture(why);
+    return;
+  }
+  for (const auto& w : warnings) kTrigger.warning("scan %s: written with a warning: %s", pending.id.c_str(), w.c_str());
   ScanJob job;
+  job.capture_warnings = std::move(warnings);
   job.capture = capture;
   job.background_mm = background->view();
   job.id = pending.id;
@@ -914,6 +1006,8 @@ std::string Daemon::Impl::status_json() const {
   s.last_failure_error = last_failure.error;
   s.last_failure_message = last_failure.message;
   s.last_failure_age_s = static_cast<double>(hal::monotonic_now_us() - last_failure.at_us) / 1e6;
+  if (depth_health.faulty()) s.camera_faults.push_back("depth: " + depth_health.describe(depth_health.faults()));
+  if (color_health.faulty()) s.camera_faults.push_back("colour: " + color_health.describe(color_health.faults()));
   return status_response(s);
 }
 

@@ -269,6 +269,7 @@ ScanOutcome Worker::run_job() {
   meta.stats = *model->stats;
   meta.stats.timings = out.timings;
   meta.occlusion_frame = -1;
+  meta.capture_warnings = job_.capture_warnings;
   auto json = writer->write_step(StoreStep::WriteFile, "scan.json",
                                  [&](const std::filesystem::path& dir) { return core::write_scan_json(dir, meta); });
   if (!json) return failed(json.error());

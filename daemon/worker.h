@@ -99,6 +99,7 @@ struct ScanJob {
   std::string config_digest;
   std::optional<core::ReconstructParams> new_params;  // set after a reload: applied before run()
   bool keep_recording = false;
+  std::vector<std::string> capture_warnings;        // camera faults the capture overlapped -> scan.json
 };
 
 struct ScanOutcome {
