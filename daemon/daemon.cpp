@@ -253,6 +253,7 @@ core::Result<void> Daemon::Impl::open_cameras(bool first) {
     if (auto added = add_fd(cam.fd()); !added) return added;
     ok = true;
     once.reset();
+    (&cam == cameras.depth.get() ? depth_health : color_health).started(hal::monotonic_now_us());
     kCamera.info("%s: %.*s streaming", what, static_cast<int>(cam.name().size()), cam.name().data());
     return {};
   };
@@ -431,6 +432,9 @@ void Daemon::Impl::update_led() {
 
 int Daemon::Impl::loop() {
   epoll_event events[16];
+  // Frames queued during bring-up are old by now, not late.
+  depth_health.started(hal::monotonic_now_us());
+  color_health.started(hal::monotonic_now_us());
   while (!done) {
     const int n = ::epoll_wait(epoll_fd, events, 16, -1);
     if (n < 0) {
@@ -622,9 +626,9 @@ void Daemon::Impl::report_health(bool depth) {
   hal::StreamMonitor& m = depth ? depth_health : color_health;
   const std::string_view name = depth ? cameras.depth->name() : cameras.color->name();
   const char* what = depth ? "depth" : "colour";
-  if (m.take_began())
+  if (const std::uint32_t fresh = m.take_new())
     kCamera.warning("%s (%.*s): camera fault: %s", what, static_cast<int>(name.size()), name.data(),
-                    m.describe(m.faults()).c_str());
+                    m.describe(fresh).c_str());
   if (m.take_ended())
     kCamera.notice("%s (%.*s): recovered from a camera fault (%s)", what, static_cast<int>(name.size()), name.data(),
                    m.describe(m.faults_since(0)).c_str());

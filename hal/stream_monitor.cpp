@@ -8,12 +8,13 @@ void StreamMonitor::event(std::uint32_t bit, std::int64_t now_us) noexcept {
   (void)now_us;
   if (!open_) {
     open_ = true;
-    began_ = true;
     ended_ = false;
+    new_bits_ = 0;
     bits_ = 0;
     bad_ = out_of_order_ = 0;
     worst_late_us_ = 0;
   }
+  if ((bits_ & bit) == 0) new_bits_ |= bit;
   bits_ |= bit;
   good_run_ = 0;
 }
@@ -27,7 +28,7 @@ StreamMonitor::Verdict StreamMonitor::frame(std::int64_t t_us, std::int64_t now_
   have_t_ = true;
   last_t_us_ = t_us;
   const std::int64_t late = now_us - t_us;
-  if (late > params_.late_us) {
+  if (late > params_.late_us && t_us >= started_us_) {
     event(kFaultLate, now_us);
     worst_late_us_ = std::max(worst_late_us_, late);
     return Verdict::Accept;
@@ -35,7 +36,7 @@ StreamMonitor::Verdict StreamMonitor::frame(std::int64_t t_us, std::int64_t now_
   if (open_ && ++good_run_ >= std::max(1, params_.recover_frames)) {
     open_ = false;
     ended_ = true;
-    began_ = false;
+    new_bits_ = 0;
     last_bits_ = bits_;
     last_ended_us_ = now_us;
   }

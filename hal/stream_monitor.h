@@ -9,7 +9,9 @@
 // Reject and the caller must drop it: the pairer needs each stream in time
 // order), a bad frame (BadFrame), a stall (Timeout) and a loss (NoDevice).
 // The first event opens an episode; recover_frames accepted, timely frames in
-// a row close it. began()/ended() report each transition once (for the log).
+// a row close it. take_new()/take_ended() report each new kind of fault and
+// each end once (for the log). Frames stamped before started() (queued while
+// nobody read the stream: start-up, a reopen) are never late.
 //
 // Memory: describe() builds a string; everything else is fixed.
 #pragma once
@@ -44,6 +46,8 @@ class StreamMonitor {
   void bad_frame(std::int64_t now_us) noexcept { event(kFaultBadFrame, now_us); ++bad_; }
   void stall(std::int64_t now_us) noexcept { event(kFaultStall, now_us); }
   void lost(std::int64_t now_us) noexcept { event(kFaultLost, now_us); }
+  // The stream is read from now on (the loop runs, the camera was reopened).
+  void started(std::int64_t now_us) noexcept { started_us_ = now_us; }
 
   bool faulty() const noexcept { return open_; }
   // Bits of the open episode, or 0.
@@ -51,8 +55,9 @@ class StreamMonitor {
   // Bits of every episode open at any time in [since_us, now]: the open one
   // and the last closed one if it ended at or after since_us.
   std::uint32_t faults_since(std::int64_t since_us) const noexcept;
-  // True once after an episode opened / closed.
-  bool take_began() noexcept { return std::exchange(began_, false); }
+  // The kinds of fault the open episode gained since the last call (once each).
+  std::uint32_t take_new() noexcept { return std::exchange(new_bits_, 0u); }
+  // True once after an episode closed.
   bool take_ended() noexcept { return std::exchange(ended_, false); }
 
   // "3 bad frames (truncated or corrupt), 2 out-of-order timestamps, frames up
@@ -65,8 +70,9 @@ class StreamMonitor {
   StreamMonitorParams params_;
   bool have_t_ = false;
   std::int64_t last_t_us_ = 0;
-  bool open_ = false, began_ = false, ended_ = false;
-  std::uint32_t bits_ = 0, last_bits_ = 0;
+  bool open_ = false, ended_ = false;
+  std::uint32_t bits_ = 0, last_bits_ = 0, new_bits_ = 0;
+  std::int64_t started_us_ = 0;
   std::int64_t last_ended_us_ = 0;
   int good_run_ = 0;
   int bad_ = 0, out_of_order_ = 0;
