@@ -216,8 +216,10 @@ TEST(StreamMonitor, RejectsAFrameStampedAtOrBeforeThePreviousAndOpensAnEpisode) 
   EXPECT_EQ(m.frame(1500, 2200), StreamMonitor::Verdict::Reject) << "earlier timestamp";
   EXPECT_TRUE(m.faulty());
   EXPECT_EQ(m.faults(), kFaultOutOfOrder);
-  EXPECT_TRUE(m.take_began());
-  EXPECT_FALSE(m.take_began()) << "reported once";
+  EXPECT_EQ(m.take_new(), kFaultOutOfOrder);
+  EXPECT_EQ(m.take_new(), 0u) << "reported once";
+  m.bad_frame(2300);
+  EXPECT_EQ(m.take_new(), kFaultBadFrame) << "a new kind joining the episode is reported too";
   EXPECT_NE(m.describe(m.faults()).find("2 out-of-order"), std::string::npos) << m.describe(m.faults());
   EXPECT_EQ(m.frame(3000, 3000), StreamMonitor::Verdict::Accept) << "the next in-order frame is taken";
 }
@@ -245,6 +247,15 @@ TEST(StreamMonitor, AnEpisodeEndsAfterRecoverFramesGoodFramesAndStaysVisibleToCa
   EXPECT_EQ(m.faults(), 0u);
   EXPECT_EQ(m.faults_since(ended - 500'000), kFaultLate | kFaultBadFrame) << "a capture reaching back into it";
   EXPECT_EQ(m.faults_since(ended + 1), 0u) << "a capture entirely after it";
+}
+
+TEST(StreamMonitor, FramesStampedBeforeTheStreamWasStartedAreNotLate) {
+  StreamMonitor m({.late_us = 100'000, .recover_frames = 2});
+  m.started(2'000'000);
+  EXPECT_EQ(m.frame(1'000'000, 2'100'000), StreamMonitor::Verdict::Accept);
+  EXPECT_FALSE(m.faulty()) << "queued before anyone read the stream";
+  m.frame(2'000'100, 2'300'000);
+  EXPECT_EQ(m.faults(), kFaultLate) << "stamped after the start and 300 ms old";
 }
 
 TEST(StreamMonitor, ALateFrameDoesNotCountTowardsRecovery) {
