@@ -55,6 +55,9 @@ constexpr std::int64_t kAbandonAfterCancelUs = 5'000'000;  // a cancelled run() 
 // A capture whose newest frame pair is older than this when it is frozen
 // cannot show the moment of the trigger (a stream stopped or fell behind).
 constexpr std::int64_t kStaleCaptureUs = 1'000'000;
+// Older than this it is written, with a warning: a stream may be held up
+// (late frames not yet arrived, a stall not yet timed out).
+constexpr std::int64_t kLaggingCaptureUs = 400'000;
 
 std::string errno_text(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
 
@@ -873,11 +876,12 @@ void Daemon::Impl::freeze_and_submit() {
   std::vector<std::string> warnings;
   if (depth_faults) warnings.push_back("depth (" + std::string(cameras.depth->name()) + "): " + depth_health.describe(depth_faults));
   if (color_faults) warnings.push_back("colour (" + std::string(cameras.color->name()) + "): " + color_health.describe(color_faults));
+  if (now - newest_us > kLaggingCaptureUs)
+    warnings.push_back("the newest frame pair is " + std::to_string((now - newest_us) / 1000) +
+                       " ms old at the capture (a stream held up or stopped)");
   if (((depth_faults | color_faults) & kBroken) != 0 || now - newest_us > kStaleCaptureUs) {
     ring->release_capture();
     std::string why = "the capture overlapped a camera fault: ";
-    if (now - newest_us > kStaleCaptureUs)
-      warnings.push_back("the newest frame pair is " + std::to_string((now - newest_us) / 1000) + " ms old");
     for (std::size_t i = 0; i < warnings.size(); ++i) why += (i ? "; " : "") + warnings[i];
     fail_capture(why);
     return;

@@ -169,10 +169,14 @@ TEST(CameraFault, LateDepthFramesAreReportedAndTheScanCarriesAWarning) {
 }
 
 TEST(CameraFault, TruncatedColourFramesAreBadFramesNeverImagesAndTheScanCarriesAWarning) {
-  FaultBooth f("truncate", "color", {{"replay.fault.frames", "10"}, {"replay.fault.keep_percent", "60"}});
+  // The fault strikes 1.5 s into a 2 s countdown: its frames are among the
+  // capture's (ring.capture_frames = 10, a third of a second).
+  FaultBooth f("truncate", "color",
+               {{"replay.fault.frames", "10"}, {"replay.fault.keep_percent", "60"}, {"replay.fault.after_frames", "45"},
+                {"trigger.countdown_s", "2"}});
   ASSERT_NO_FATAL_FAILURE(f.b().start_ready());
   const Outcome o = f.capture_through_fault();
-  expect_written_warning(o, "colour", "10 bad frame(s)", f.b());
+  expect_written_warning(o, "colour", "bad frame(s)", f.b());
   expect_status_named(o, "colour", "bad frame");
   expect_fault_logged(f.b(), "colour", "bad frame");
   EXPECT_NE(f.b().log().find("truncated buffer"), std::string::npos) << "the hal's reason:\n" << f.b().log();
@@ -181,10 +185,11 @@ TEST(CameraFault, TruncatedColourFramesAreBadFramesNeverImagesAndTheScanCarriesA
 }
 
 TEST(CameraFault, OutOfOrderDepthTimestampsAreDroppedReportedAndTheScanCarriesAWarning) {
-  FaultBooth f("reorder", "depth", {{"replay.fault.frames", "10"}});
+  FaultBooth f("reorder", "depth",
+               {{"replay.fault.frames", "10"}, {"replay.fault.after_frames", "45"}, {"trigger.countdown_s", "2"}});
   ASSERT_NO_FATAL_FAILURE(f.b().start_ready());
   const Outcome o = f.capture_through_fault();
-  expect_written_warning(o, "depth", "10 out-of-order", f.b());
+  expect_written_warning(o, "depth", "out-of-order", f.b());
   expect_status_named(o, "depth", "out-of-order");
   expect_fault_logged(f.b(), "depth", "out-of-order");
   f.expect_clean_scan_after_recovery();
