@@ -149,6 +149,7 @@ struct Daemon::Impl final : ControlHandler {
     const char* source = "";
   } pending;
   std::optional<core::ReconstructParams> new_params;
+  ProtocolError failed_at_once;  // the last finish_pending_error(), for trigger()'s own answer
 
   // Calibration.
   ClientId calibrate_waiter = 0;
@@ -684,6 +685,7 @@ void Daemon::Impl::on_tick() {
     report_health(true);
     pairer->flush();
     drain_pairs();
+    ring->clear();  // pairs from before the stall would make a capture span it
     if (pending.active && !pending.submitted)
       fail_capture("depth: " + std::string(cameras.depth->last_error()));
     if (!cameras.depth->restart()) camera_lost(true, cameras.depth->last_error());
@@ -695,6 +697,7 @@ void Daemon::Impl::on_tick() {
     report_health(false);
     pairer->flush();
     drain_pairs();
+    ring->clear();
     if (pending.active && !pending.submitted)
       fail_capture("colour: " + std::string(cameras.color->last_error()));
     if (!cameras.color->restart()) camera_lost(false, cameras.color->last_error());
@@ -704,6 +707,7 @@ void Daemon::Impl::on_tick() {
     next_reopen_us = now + std::int64_t{config.daemon.reopen_interval_ms} * 1000;
     if (open_cameras(false)) {
       kCamera.notice("cameras back");
+      ring->clear();  // pairs from before the loss would make a capture span the outage
       if (state == State::Degraded) set_state(State::Ready);
       else detail.clear();
     }
@@ -824,13 +828,14 @@ std::optional<ProtocolError> Daemon::Impl::trigger(const char* source, ClientId 
     return ProtocolError{ErrorCode::Busy, "busy: " + what + "; try again when it is done"};
   }
   if (!depth_ok || !color_ok) return ProtocolError{ErrorCode::NotReady, "not ready: " + (detail.empty() ? std::string(state_name(state)) : detail)};
-  if (ring->pairs() == 0) return ProtocolError{ErrorCode::NotReady, "not ready: no frame pairs received yet"};
   for (const bool d : {true, false}) {
     const hal::StreamMonitor& m = d ? depth_health : color_health;
-    if (const std::uint32_t stalled = m.faults() & hal::kFaultStall)
-      return ProtocolError{ErrorCode::NotReady,
-                           std::string("not ready: ") + (d ? "depth" : "colour") + ": " + m.describe(stalled)};
+    // A stream that stalled or was lost must deliver recover_frames frames in a row first.
+    if (const std::uint32_t stalled = m.faults() & (hal::kFaultStall | hal::kFaultLost))
+      return ProtocolError{ErrorCode::NotReady, std::string("not ready: ") + (d ? "depth" : "colour") +
+                                                    ": recovering from a camera fault (" + m.describe(stalled) + ")"};
   }
+  if (ring->pairs() == 0) return ProtocolError{ErrorCode::NotReady, "not ready: no frame pairs received yet"};
   auto id = storage->new_id();
   if (!id) return ProtocolError{error_code_for(id.error().code), id.error().message};
   pending = {};
@@ -851,7 +856,14 @@ std::optional<ProtocolError> Daemon::Impl::trigger(const char* source, ClientId 
   }
   pending.freeze_at_pairs = ring->pairs_total() + static_cast<std::uint64_t>(config.trigger.post_frames);
   pending.waiting_post = true;
-  if (config.trigger.post_frames == 0) freeze_and_submit();
+  if (config.trigger.post_frames == 0) {
+    // A capture that fails at once is answered here: a reply to the client
+    // whose request is being handled cannot be deferred (control_server.h).
+    pending.waiter = 0;
+    freeze_and_submit();
+    if (!pending.active) return failed_at_once;
+    pending.waiter = waiter;
+  }
   return std::nullopt;
 }
 
@@ -870,16 +882,19 @@ void Daemon::Impl::freeze_and_submit() {
   const std::int64_t first_us = std::min(capture->depth(0).t_us, capture->color(0).t_us);
   const std::int64_t newest_us = std::max(capture->depth(last).t_us, capture->color(last).t_us);
   const std::int64_t now = hal::monotonic_now_us();
-  const std::uint32_t depth_faults = depth_health.faults_since(first_us);
-  const std::uint32_t color_faults = color_health.faults_since(first_us);
+  // A stall or loss breaks the capture when its frames reach back to it;
+  // frames all taken after the stream came back are whole.
   constexpr std::uint32_t kBroken = hal::kFaultStall | hal::kFaultLost;
+  const bool broken = depth_health.break_since(first_us) || color_health.break_since(first_us);
+  const std::uint32_t depth_faults = depth_health.faults_since(first_us) & (broken ? ~0u : ~kBroken);
+  const std::uint32_t color_faults = color_health.faults_since(first_us) & (broken ? ~0u : ~kBroken);
   std::vector<std::string> warnings;
   if (depth_faults) warnings.push_back("depth (" + std::string(cameras.depth->name()) + "): " + depth_health.describe(depth_faults));
   if (color_faults) warnings.push_back("colour (" + std::string(cameras.color->name()) + "): " + color_health.describe(color_faults));
   if (now - newest_us > kLaggingCaptureUs)
     warnings.push_back("the newest frame pair is " + std::to_string((now - newest_us) / 1000) +
                        " ms old at the capture (a stream held up or stopped)");
-  if (((depth_faults | color_faults) & kBroken) != 0 || now - newest_us > kStaleCaptureUs) {
+  if (broken || now - newest_us > kStaleCaptureUs) {
     ring->release_capture();
     std::string why = "the capture overlapped a camera fault: ";
     for (std::size_t i = 0; i < warnings.size(); ++i) why += (i ? "; " : "") + warnings[i];
@@ -911,6 +926,7 @@ void Daemon::Impl::freeze_and_submit() {
 
 void Daemon::Impl::finish_pending_error(ErrorCode code, const std::string& message) {
   kTrigger.warning("scan %s: %s", pending.id.c_str(), message.c_str());
+  failed_at_once = ProtocolError{code, message};
   if (pending.waiter) control->reply(pending.waiter, error_response(code, message));
   pending = {};
   if (depth_ok && color_ok) set_state(State::Ready);
