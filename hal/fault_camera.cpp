@@ -60,6 +60,7 @@ core::Result<void> FaultState::create_fds(std::string_view name) {
 
 void FaultState::watch(int inner_fd) noexcept {
   if (inner_fd == watched_ || epoll_fd_ < 0) return;
+  if (phase_ == Phase::Active && params_.kind == FaultKind::Late) return;  // held: only the timer wakes
   unwatch();
   if (inner_fd < 0) return;
   epoll_event ev{};

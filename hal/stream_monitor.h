@@ -44,8 +44,8 @@ class StreamMonitor {
   // A frame read Ok. Reject: its t_us is not after the last accepted one.
   Verdict frame(std::int64_t t_us, std::int64_t now_us) noexcept;
   void bad_frame(std::int64_t now_us) noexcept { event(kFaultBadFrame, now_us); ++bad_; }
-  void stall(std::int64_t now_us) noexcept { event(kFaultStall, now_us); }
-  void lost(std::int64_t now_us) noexcept { event(kFaultLost, now_us); }
+  void stall(std::int64_t now_us) noexcept { broke(kFaultStall, now_us); }
+  void lost(std::int64_t now_us) noexcept { broke(kFaultLost, now_us); }
   // The stream is read from now on (the loop runs, the camera was reopened).
   void started(std::int64_t now_us) noexcept { started_us_ = now_us; }
 
@@ -57,6 +57,8 @@ class StreamMonitor {
   std::uint32_t faults_since(std::int64_t since_us) const noexcept;
   // The kinds of fault the open episode gained since the last call (once each).
   std::uint32_t take_new() noexcept { return std::exchange(new_bits_, 0u); }
+  // True when a stall or loss happened at or after since_us.
+  bool break_since(std::int64_t since_us) const noexcept { return have_break_ && last_break_us_ >= since_us; }
   // True once after an episode closed.
   bool take_ended() noexcept { return std::exchange(ended_, false); }
 
@@ -67,12 +69,19 @@ class StreamMonitor {
 
  private:
   void event(std::uint32_t bit, std::int64_t now_us) noexcept;
+  void broke(std::uint32_t bit, std::int64_t now_us) noexcept {
+    event(bit, now_us);
+    have_break_ = true;
+    last_break_us_ = now_us;
+  }
   StreamMonitorParams params_;
   bool have_t_ = false;
   std::int64_t last_t_us_ = 0;
   bool open_ = false, ended_ = false;
   std::uint32_t bits_ = 0, last_bits_ = 0, new_bits_ = 0;
   std::int64_t started_us_ = 0;
+  bool have_break_ = false;
+  std::int64_t last_break_us_ = 0;
   std::int64_t last_ended_us_ = 0;
   int good_run_ = 0;
   int bad_ = 0, out_of_order_ = 0;

@@ -145,6 +145,10 @@ TEST(CameraFault, ADepthStreamThatStopsFailsTheScanRefusesTriggersAndResumes) {
   expect_failed_saying(o, "no frame for", f.b());
   expect_status_named(o, "depth", "stalled");
   expect_fault_logged(f.b(), "depth", "stalled");
+  // The operator's view, through the real CLI, while the stream is still stopped.
+  const CommandResult cli = run_command(cli_bin().string() + " status --socket " + f.b().socket().string());
+  EXPECT_EQ(cli.rc, 0) << cli.output;
+  EXPECT_NE(cli.output.find("camera fault: depth: stalled"), std::string::npos) << cli.output;
   const json refused = f.b().request(R"({"cmd":"capture"})");
   if (refused.value("error", "") != "not_ready")  // the stop may already be over on a slow machine
     EXPECT_TRUE(refused.value("accepted", false)) << refused.dump();

@@ -258,6 +258,16 @@ TEST(StreamMonitor, FramesStampedBeforeTheStreamWasStartedAreNotLate) {
   EXPECT_EQ(m.faults(), kFaultLate) << "stamped after the start and 300 ms old";
 }
 
+TEST(StreamMonitor, AStallOrLossBreaksOnlyCapturesReachingBackToIt) {
+  StreamMonitor m({.late_us = 100'000, .recover_frames = 2});
+  m.bad_frame(1'000'000);
+  EXPECT_FALSE(m.break_since(0)) << "a bad frame does not break a capture";
+  m.lost(2'000'000);
+  EXPECT_TRUE(m.break_since(1'500'000)) << "frames from before the loss";
+  EXPECT_FALSE(m.break_since(2'000'001)) << "frames all after it";
+  EXPECT_EQ(m.faults(), kFaultBadFrame | kFaultLost);
+}
+
 TEST(StreamMonitor, ALateFrameDoesNotCountTowardsRecovery) {
   StreamMonitor m({.late_us = 100'000, .recover_frames = 2});
   m.stall(0);
