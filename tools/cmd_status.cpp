@@ -64,6 +64,9 @@ int run_status(std::span<char*> args) {
   if (failure.is_object())
     std::printf("last failure: scan %s, %s ago: %s\n", failure.value("scan", "?").c_str(),
                 age_text(failure.value("age_s", 0.0)).c_str(), failure.value("message", "").c_str());
+  const auto faults = r.value("camera_faults", nlohmann::json::array());
+  for (const auto& fault : faults)
+    if (fault.is_string()) std::printf("camera fault: %s\n", fault.get<std::string>().c_str());
   if (r.contains("uptime_s") && r["uptime_s"].is_number())
     std::printf("uptime:      %s\n", age_text(r["uptime_s"].get<double>()).c_str());
   if (r.contains("version") && r["version"].is_string())
