@@ -90,7 +90,8 @@ struct CamerasConfig {
 
 // [replay.fault]: a camera fault injected into one replayed stream, for
 // tests of the daemon's fault handling (hal/fault_camera.h says what each
-// kind does). kind = none (the default) injects nothing.
+// kind does). kind = none (the default) injects nothing, and the other keys
+// are then reset to their defaults after loading (the table is not printed).
 enum class FaultKind { None, Stop, Late, Truncate, Reorder, Vanish };
 enum class FaultStream { Depth, Color };
 

@@ -518,6 +518,9 @@ void normalise(Config& config) {
     cam->intrinsics.width = cam->width;
     cam->intrinsics.height = cam->height;
   }
+  // Without a fault the [replay.fault] table is not printed: its other keys
+  // must be the defaults, or a printed configuration would read back different.
+  if (config.replay.fault.kind == FaultKind::None) config.replay.fault = ReplayFaultConfig{};
   if (config.registration.registered) {
     const core::Registration identity;
     config.registration.rotation = identity.rotation;

@@ -46,7 +46,8 @@ bool is_table(std::string_view key);
 std::string children_of(std::string_view table);
 
 // Restores the invariants of config.h (intrinsics size = camera size;
-// registered => identity extrinsics).
+// registered => identity extrinsics; replay.fault.kind = none => the other
+// fault keys at their defaults).
 void normalise(Config& config);
 
 // Checks that involve more than one key. `where(key)` gives the message prefix

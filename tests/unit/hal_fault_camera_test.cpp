@@ -335,6 +335,17 @@ TEST(ReplayFaultConfig, UnknownKindsAndLiveCamerasAreRefusedNamingTheKey) {
   EXPECT_NE(live.error().message.find("replay.fault.kind"), std::string::npos) << live.error().message;
 }
 
+TEST(ReplayFaultConfig, FaultKeysWithoutAKindAreDefaultsSoThePrintedConfigReadsBackTheSame) {
+  auto c = config::parse_config("[camera.depth]\nbackend = \"replay\"\n[camera.color]\nbackend = \"replay\"\n"
+                                "[replay]\nrecording = \"/rec\"\n[replay.fault]\nafter_frames = 5\n",
+                                "f.toml");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_TRUE(c->replay.fault == config::ReplayFaultConfig{}) << "after_frames " << c->replay.fault.after_frames;
+  auto again = config::parse_config(config::print_config(*c), "printed.toml");
+  ASSERT_TRUE(again) << again.error().message;
+  EXPECT_TRUE(*again == *c);
+}
+
 TEST(ReplayFaultConfig, AConfigWithoutAFaultPrintsNoFaultTable) {
   auto c = config::parse_config("[camera.depth]\nbackend = \"replay\"\n[camera.color]\nbackend = \"replay\"\n"
                                 "[replay]\nrecording = \"/rec\"\n",
