@@ -58,10 +58,13 @@ HoleFiller::HoleFiller(const Limits& limits)
   sigma_new_.reserve(new_vertices);
   patch_.reserve(n + 2 * new_vertices);
   prefair_.resize(new_vertices);
-  // Thin-plate rows reach the 2-ring: ~(valence+1)^2 entries, 64 covers valence 7.
-  triplets_.reserve(new_vertices * 64);
-  rhs_.resize(static_cast<Eigen::Index>(new_vertices), 3);
-  solution_.resize(static_cast<Eigen::Index>(new_vertices), 3);
+  // Thin-plate rows reach the 2-ring: ~(valence+1)^2 entries, 96 covers a
+  // mean valence of 8.
+  col_.resize(new_vertices * 96);
+  val_.resize(col_.size());
+  row_start_.resize(new_vertices + 1);
+  diag_.resize(new_vertices);
+  for (auto* v : {&rhs_, &x_, &res_, &z_, &dir_, &adir_}) v->resize(3 * new_vertices);
 }
 
 std::size_t HoleFiller::cell(int i, int k) const noexcept {
@@ -385,28 +388,43 @@ bool HoleFiller::patch_faces_away(const Mesh& mesh) const {
 }
 
 Result<void> HoleFiller::fair(Mesh& mesh, int order) {
-  const auto m = static_cast<Eigen::Index>(mesh.n_vertices() - base_vertex_);
+  const int m = static_cast<int>(mesh.n_vertices() - base_vertex_);
   if (order == 0 || m == 0) return {};
+  if (m > max_new_vertices_)
+    return fail(Errc::Solver, "fill: fairing system of " + std::to_string(m) + " vertices exceeds its workspace");
   const auto base = static_cast<int>(base_vertex_);
+  const auto cap = col_.size();
   auto unknown = [&](Mesh::VertexHandle vh) { return vh.idx() >= base; };
-  triplets_.clear();
-  auto rhs = rhs_.topRows(m);
-  rhs.setZero();
+  std::size_t nnz = 0;
+  bool overflow = false;
+  std::fill(rhs_.begin(), rhs_.begin() + 3 * m, 0.0);
+  std::fill(diag_.begin(), diag_.begin() + m, 0.0);
   // Graph Laplacian L = D - adjacency (uniform umbrella weights scaled by the
   // valence, which keeps the system symmetric). Order 1 solves L x = 0 on the
   // new vertices, order 2 solves L D^-1 L x = 0 (thin plate), both symmetric
   // positive definite once the loop (and for order 2 its outer ring) is fixed.
-  for (Eigen::Index r = 0; r < m; ++r) {
-    const Mesh::VertexHandle vi(base + static_cast<int>(r));
+  // Rows are stored as they are produced (compressed rows; a column may
+  // repeat within a row, the product sums it).
+  for (int r = 0; r < m; ++r) {
+    row_start_[static_cast<std::size_t>(r)] = static_cast<int>(nnz);
+    const Mesh::VertexHandle vi(base + r);
     const double di = mesh.valence(vi);
     auto add = [&](Mesh::VertexHandle vk, double value) {
       if (unknown(vk)) {
-        triplets_.emplace_back(r, vk.idx() - base, value);
+        const int c = vk.idx() - base;
+        if (c == r) diag_[static_cast<std::size_t>(r)] += value;
+        if (nnz == cap) {
+          overflow = true;
+          return;
+        }
+        col_[nnz] = c;
+        val_[nnz++] = value;
       } else {
         const Vec3& p = mesh.point(vk);
-        rhs(r, 0) -= value * p[0];
-        rhs(r, 1) -= value * p[1];
-        rhs(r, 2) -= value * p[2];
+        double* b = &rhs_[3 * static_cast<std::size_t>(r)];
+        b[0] -= value * p[0];
+        b[1] -= value * p[1];
+        b[2] -= value * p[2];
       }
     };
     if (order == 1) {
@@ -421,21 +439,99 @@ Result<void> HoleFiller::fair(Mesh& mesh, int order) {
     row_of_l(vi, di / di);
     for (auto vj : mesh.vv_range(vi)) row_of_l(vj, -1.0 / mesh.valence(vj));
   }
-  try {
-    matrix_.resize(m, m);
-    matrix_.setFromTriplets(triplets_.begin(), triplets_.end());
-    solver_.compute(matrix_);
-    if (solver_.info() != Eigen::Success)
+  row_start_[static_cast<std::size_t>(m)] = static_cast<int>(nnz);
+  if (overflow)
+    return fail(Errc::Solver, "fill: fairing system of " + std::to_string(m) + " vertices has more than " +
+                                  std::to_string(cap) + " entries");
+  for (int r = 0; r < m; ++r)
+    if (!(diag_[static_cast<std::size_t>(r)] > 0))
       return fail(Errc::Solver, "fill: fairing system of " + std::to_string(m) + " vertices is not positive definite");
-    auto x = solution_.topRows(m);
-    x = solver_.solve(rhs);
-    if (solver_.info() != Eigen::Success || !x.allFinite())
-      return fail(Errc::Solver, "fill: fairing solve failed for " + std::to_string(m) + " vertices");
-    for (Eigen::Index r = 0; r < m; ++r)
-      mesh.set_point(Mesh::VertexHandle(base + static_cast<int>(r)), Vec3(x(r, 0), x(r, 1), x(r, 2)));
-  } catch (const std::exception& e) {
-    return fail(Errc::Solver, std::string("fill: fairing: ") + e.what());
+
+  // Jacobi-preconditioned conjugate gradients on the fixed arrays, the three
+  // coordinates at once, started from the refined positions. The system is
+  // small (tens to a few thousand unknowns) and well enough conditioned that
+  // a relative residual of 1e-12 is reached in a few hundred iterations; the
+  // positions then agree with a direct factorisation to far below a
+  // micrometre.
+  const auto M = static_cast<std::size_t>(m);
+  double* x = x_.data();
+  double* res = res_.data();
+  double* z = z_.data();
+  double* dir = dir_.data();
+  double* adir = adir_.data();
+  auto multiply = [&](const double* in, double* out) {
+    for (std::size_t r = 0; r < M; ++r) {
+      double a0 = 0, a1 = 0, a2 = 0;
+      for (int e = row_start_[r]; e < row_start_[r + 1]; ++e) {
+        const double v = val_[static_cast<std::size_t>(e)];
+        const double* q = in + 3 * static_cast<std::size_t>(col_[static_cast<std::size_t>(e)]);
+        a0 += v * q[0];
+        a1 += v * q[1];
+        a2 += v * q[2];
+      }
+      out[3 * r] = a0;
+      out[3 * r + 1] = a1;
+      out[3 * r + 2] = a2;
+    }
+  };
+  for (std::size_t r = 0; r < M; ++r) {
+    const Vec3& p = prefair_[r];
+    for (int c = 0; c < 3; ++c) x[3 * r + static_cast<std::size_t>(c)] = p[c];
   }
+  multiply(x, adir);
+  std::array<double, 3> rz{}, bnorm{}, rnorm{};
+  for (std::size_t i = 0; i < 3 * M; ++i) {
+    res[i] = rhs_[i] - adir[i];
+    z[i] = res[i] / diag_[i / 3];
+    dir[i] = z[i];
+    rz[i % 3] += res[i] * z[i];
+    bnorm[i % 3] += rhs_[i] * rhs_[i];
+    rnorm[i % 3] += res[i] * res[i];
+  }
+  constexpr double kTolerance = 1e-12;
+  // A column with a zero right-hand side converges to zero: measure it
+  // against the size of the positions instead.
+  double scale = 0;
+  for (std::size_t i = 0; i < 3 * M; ++i) scale = std::max(scale, std::abs(x[i]));
+  std::array<double, 3> goal{};
+  for (int c = 0; c < 3; ++c) goal[c] = kTolerance * kTolerance * std::max(bnorm[c], scale * scale * 1e-6);
+  auto converged = [&] { return rnorm[0] <= goal[0] && rnorm[1] <= goal[1] && rnorm[2] <= goal[2]; };
+  const int max_iterations = 20 * m + 200;
+  for (int it = 0; it < max_iterations && !converged(); ++it) {
+    multiply(dir, adir);
+    std::array<double, 3> pap{};
+    for (std::size_t i = 0; i < 3 * M; ++i) pap[i % 3] += dir[i] * adir[i];
+    std::array<double, 3> alpha{};
+    for (int c = 0; c < 3; ++c) {
+      if (rnorm[c] <= goal[c]) continue;  // this column is done: leave it
+      if (!(pap[c] > 0))
+        return fail(Errc::Solver, "fill: fairing system of " + std::to_string(m) + " vertices is not positive definite");
+      alpha[c] = rz[c] / pap[c];
+    }
+    std::array<double, 3> rz_next{};
+    rnorm = {};
+    for (std::size_t i = 0; i < 3 * M; ++i) {
+      const std::size_t c = i % 3;
+      x[i] += alpha[c] * dir[i];
+      res[i] -= alpha[c] * adir[i];
+      z[i] = res[i] / diag_[i / 3];
+      rz_next[c] += res[i] * z[i];
+      rnorm[c] += res[i] * res[i];
+    }
+    for (std::size_t i = 0; i < 3 * M; ++i) {
+      const std::size_t c = i % 3;
+      if (alpha[c] == 0) continue;
+      dir[i] = z[i] + rz_next[c] / rz[c] * dir[i];
+    }
+    for (int c = 0; c < 3; ++c)
+      if (alpha[c] != 0) rz[c] = rz_next[c];
+  }
+  bool finite = true;
+  for (std::size_t i = 0; i < 3 * M; ++i) finite = finite && std::isfinite(x[i]);
+  if (!converged() || !finite)
+    return fail(Errc::Solver, "fill: fairing solve failed for " + std::to_string(m) + " vertices");
+  for (std::size_t r = 0; r < M; ++r)
+    mesh.set_point(Mesh::VertexHandle(base + static_cast<int>(r)), Vec3(x[3 * r], x[3 * r + 1], x[3 * r + 2]));
   return {};
 }
 

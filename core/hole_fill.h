@@ -8,8 +8,8 @@
 //     sigma: centroid splits, then Delaunay edge swaps inside the patch);
 //  3. fairing of the new interior vertices with the loop's vertices fixed:
 //     uniform (umbrella) Laplacian, order 1 (membrane) or 2 (thin plate,
-//     which also uses the loop's outside neighbours), solved with Eigen's
-//     SimplicialLDLT.
+//     which also uses the loop's outside neighbours), solved by
+//     Jacobi-preconditioned conjugate gradients on fixed arrays.
 // New faces get `hole` = hole_id; new vertices kind Filled, occluder 0 and
 // `pixel` = their projection through the depth intrinsics.
 //
@@ -30,8 +30,9 @@
 // vertices needs roughly n^2/12 vertices at the surrounding density: the
 // vertex cap binds from n ~ sqrt(24 * max_loop_vertices), about 220 for 2000.)
 // max_loop_vertices is clamped to 65535 (the DP's split index is 16-bit).
-// A warm fill allocates nothing in this code; Eigen's matrix assembly and
-// factorisation allocate a bounded, size-dependent amount per fairing solve.
+// A warm fill allocates nothing (the fairing system's compressed rows hold
+// 96 entries per possible new vertex; a denser system is a Solver error and
+// leaves the fill unfaired).
 #pragma once
 
 #include <array>
@@ -39,10 +40,6 @@
 #include <span>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/SparseCore>
-#include <Eigen/SparseCholesky>
 
 #include "core/error.h"
 #include "core/frame.h"
@@ -126,11 +123,13 @@ class HoleFiller {
   std::vector<float> sigma_new_;
   std::vector<Mesh::FaceHandle> patch_;
   std::vector<OpenMesh::Vec3d> prefair_;  // new vertices' positions before fairing
-  std::vector<Eigen::Triplet<double>> triplets_;
-  Eigen::MatrixX3d rhs_;
-  Eigen::MatrixX3d solution_;
-  Eigen::SparseMatrix<double> matrix_;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver_;
+  // The fairing system in compressed rows, and the solver's vectors
+  // (3 coordinates per unknown, interleaved).
+  std::vector<int> row_start_;
+  std::vector<int> col_;
+  std::vector<double> val_;
+  std::vector<double> diag_;
+  std::vector<double> rhs_, x_, res_, z_, dir_, adir_;
 };
 
 }  // namespace boothscan::core
