@@ -26,33 +26,55 @@ void make_disc(cv::Mat& kernel, int k) {
 // Marks in `outside` every zero pixel of `valid` 4-connected to the border
 // through zero pixels: such pixels belong to the background or to a notch of
 // the outline, never to a hole, so the closing must not fill them.
+//
+// Span by span (the background is most of the image, and a pixel-by-pixel
+// flood was the filter's largest cost): a run of zero pixels is marked whole
+// when found, and the stack holds one entry per run, its left end; a run is
+// maximal, so on popping it its right end is where the zero pixels stop.
+// Every pixel is marked once and is in at most one run: the stack's
+// capacity of w*h never grows.
 void mark_outside(const cv::Mat& valid, cv::Mat& outside, std::vector<std::int32_t>& stack) {
   const int w = valid.cols, h = valid.rows;
   // Row by row: Mat::setTo converts its Scalar through a heap-allocated Mat.
   for (int y = 0; y < h; ++y) std::memset(outside.ptr(y), 0, static_cast<std::size_t>(w));
   stack.clear();
-  auto push = [&](int x, int y) {
-    if (valid.at<std::uint8_t>(y, x) == 0 && outside.at<std::uint8_t>(y, x) == 0) {
-      outside.at<std::uint8_t>(y, x) = 1;
-      stack.push_back(y * w + x);  // capacity w*h: each pixel is pushed at most once
-    }
+  // Marks the maximal run of open pixels through (x, y), which is open.
+  auto push_run = [&](int x, int y, const std::uint8_t* v, std::uint8_t* o) {
+    int xl = x, xr = x;
+    while (xl > 0 && v[xl - 1] == 0 && o[xl - 1] == 0) --xl;
+    while (xr + 1 < w && v[xr + 1] == 0 && o[xr + 1] == 0) ++xr;
+    std::memset(o + xl, 1, static_cast<std::size_t>(xr - xl + 1));
+    stack.push_back(y * w + xl);
+    return xr;
   };
-  for (int x = 0; x < w; ++x) {
-    push(x, 0);
-    push(x, h - 1);
-  }
-  for (int y = 0; y < h; ++y) {
-    push(0, y);
-    push(w - 1, y);
+  auto seed_row = [&](int y) {
+    const auto* v = valid.ptr<std::uint8_t>(y);
+    auto* o = outside.ptr<std::uint8_t>(y);
+    for (int x = 0; x < w; ++x)
+      if (v[x] == 0 && o[x] == 0) x = push_run(x, y, v, o);
+  };
+  seed_row(0);
+  if (h > 1) seed_row(h - 1);
+  for (int y = 1; y + 1 < h; ++y) {
+    const auto* v = valid.ptr<std::uint8_t>(y);
+    auto* o = outside.ptr<std::uint8_t>(y);
+    if (v[0] == 0 && o[0] == 0) push_run(0, y, v, o);
+    if (v[w - 1] == 0 && o[w - 1] == 0) push_run(w - 1, y, v, o);
   }
   while (!stack.empty()) {
     const int i = stack.back();
     stack.pop_back();
-    const int x = i % w, y = i / w;
-    if (x > 0) push(x - 1, y);
-    if (x + 1 < w) push(x + 1, y);
-    if (y > 0) push(x, y - 1);
-    if (y + 1 < h) push(x, y + 1);
+    const int y = i / w, xl = i % w;
+    const auto* v = valid.ptr<std::uint8_t>(y);
+    int xr = xl;
+    while (xr + 1 < w && v[xr + 1] == 0) ++xr;
+    for (int ny : {y - 1, y + 1}) {
+      if (ny < 0 || ny >= h) continue;
+      const auto* nv = valid.ptr<std::uint8_t>(ny);
+      auto* no = outside.ptr<std::uint8_t>(ny);
+      for (int x = xl; x <= xr; ++x)
+        if (nv[x] == 0 && no[x] == 0) x = push_run(x, ny, nv, no);
+    }
   }
 }
 
@@ -121,27 +143,35 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     // depths is dropped unless enough of them agree with it.
     if (p.flying_min_neighbours > 0) {
       gated.copyTo(median);  // scratch (same size and type, no allocation): the values before rejection
+      // Neighbour q of a pixel of depth d: agrees (|q - d| <= tol), is nearer
+      // (q < d - tol) or is farther (q > d + tol, or no depth).
       for (int y = 0; y < h; ++y) {
         const auto* row = median.ptr<std::uint16_t>(y);
+        const auto* up = y > 0 ? median.ptr<std::uint16_t>(y - 1) : nullptr;
+        const auto* down = y + 1 < h ? median.ptr<std::uint16_t>(y + 1) : nullptr;
         auto* dst = gated.ptr<std::uint16_t>(y);
         for (int x = 0; x < w; ++x) {
           const int d = row[x];
           if (d == 0) continue;
           const int tol = std::max(p.flying_tol_mm, d * p.flying_tol_per_mille / 1000);
           int agree = 0, nearer = 0, farther = 0;
-          for (int dy = -1; dy <= 1; ++dy) {
-            const int yy = y + dy;
-            if (yy < 0 || yy >= h) continue;
-            const auto* nrow = median.ptr<std::uint16_t>(yy);
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int xx = x + dx;
-              if ((dx == 0 && dy == 0) || xx < 0 || xx >= w) continue;
-              const int q = nrow[xx];
-              agree += q != 0 && std::abs(q - d) <= tol;
-              nearer += q != 0 && q < d - tol;
-              farther += q == 0 || q > d + tol;
+          auto look = [&](int q) {
+            if (q == 0) {
+              ++farther;
+            } else if (q < d - tol) {
+              ++nearer;
+            } else if (q > d + tol) {
+              ++farther;
+            } else {
+              ++agree;
             }
-          }
+          };
+          const int x0 = std::max(0, x - 1), x1 = std::min(w - 1, x + 1);
+          for (const std::uint16_t* nrow : {up, down})
+            if (nrow)
+              for (int xx = x0; xx <= x1; ++xx) look(nrow[xx]);
+          if (x > 0) look(row[x - 1]);
+          if (x + 1 < w) look(row[x + 1]);
           // Only a value between two surfaces (neighbours both nearer and
           // farther, "no depth" counting as far) is a mixed pixel; a lone
           // spike or dip on a surface is the median's.
