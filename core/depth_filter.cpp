@@ -23,58 +23,76 @@ void make_disc(cv::Mat& kernel, int k) {
   }
 }
 
+// First x' in [x, end) with p[x'] != 0 (end if none), eight bytes at a time.
+int find_nonzero(const std::uint8_t* p, int x, int end) {
+  for (std::uint64_t word; x + 8 <= end; x += 8) {
+    std::memcpy(&word, p + x, sizeof word);
+    if (word != 0) break;
+  }
+  while (x < end && p[x] == 0) ++x;
+  return x;
+}
+
+// First x' in [x, end) with p[x'] == 0 in a 0/255 mask (end if none).
+int find_zero(const std::uint8_t* p, int x, int end) {
+  for (std::uint64_t word; x + 8 <= end; x += 8) {
+    std::memcpy(&word, p + x, sizeof word);
+    if (word != ~std::uint64_t{0}) break;
+  }
+  while (x < end && p[x] != 0) ++x;
+  return x;
+}
+
 // Marks in `outside` every zero pixel of `valid` 4-connected to the border
 // through zero pixels: such pixels belong to the background or to a notch of
 // the outline, never to a hole, so the closing must not fill them.
 //
-// Span by span (the background is most of the image, and a pixel-by-pixel
-// flood was the filter's largest cost): a run of zero pixels is marked whole
-// when found, and the stack holds one entry per run, its left end; a run is
-// maximal, so on popping it its right end is where the zero pixels stop.
-// Every pixel is marked once and is in at most one run: the stack's
-// capacity of w*h never grows.
+// Run by run (the background is most of the image, and a pixel-by-pixel
+// flood was the filter's largest cost): a maximal run of zero pixels in a
+// row is marked whole when first reached, so a run is always either wholly
+// marked or not at all; the stack holds one entry per run, its left end, and
+// on popping it the run ends where the zero pixels stop. Every pixel is in
+// at most one run: the stack's capacity of w*h never grows.
 void mark_outside(const cv::Mat& valid, cv::Mat& outside, std::vector<std::int32_t>& stack) {
   const int w = valid.cols, h = valid.rows;
   // Row by row: Mat::setTo converts its Scalar through a heap-allocated Mat.
   for (int y = 0; y < h; ++y) std::memset(outside.ptr(y), 0, static_cast<std::size_t>(w));
   stack.clear();
-  // Marks the maximal run of open pixels through (x, y), which is open.
+  // Marks the unmarked run of zero pixels through (x, y); returns its right end.
   auto push_run = [&](int x, int y, const std::uint8_t* v, std::uint8_t* o) {
-    int xl = x, xr = x;
-    while (xl > 0 && v[xl - 1] == 0 && o[xl - 1] == 0) --xl;
-    while (xr + 1 < w && v[xr + 1] == 0 && o[xr + 1] == 0) ++xr;
+    int xl = x;
+    while (xl > 0 && v[xl - 1] == 0) --xl;
+    const int xr = find_nonzero(v, x + 1, w) - 1;
     std::memset(o + xl, 1, static_cast<std::size_t>(xr - xl + 1));
     stack.push_back(y * w + xl);
     return xr;
   };
-  auto seed_row = [&](int y) {
+  // Pushes every unmarked zero run of row y meeting [xl, xr].
+  auto scan_row = [&](int y, int xl, int xr) {
     const auto* v = valid.ptr<std::uint8_t>(y);
     auto* o = outside.ptr<std::uint8_t>(y);
-    for (int x = 0; x < w; ++x)
-      if (v[x] == 0 && o[x] == 0) x = push_run(x, y, v, o);
+    for (int x = xl; x <= xr;) {
+      if (v[x] != 0) {
+        x = find_zero(v, x + 1, xr + 1);
+        continue;
+      }
+      const int run_end = o[x] == 0 ? push_run(x, y, v, o) : find_nonzero(v, x + 1, xr + 1) - 1;
+      x = run_end + 2;  // run_end + 1 is not zero (or past the range)
+    }
   };
-  seed_row(0);
-  if (h > 1) seed_row(h - 1);
+  scan_row(0, 0, w - 1);
+  if (h > 1) scan_row(h - 1, 0, w - 1);
   for (int y = 1; y + 1 < h; ++y) {
-    const auto* v = valid.ptr<std::uint8_t>(y);
-    auto* o = outside.ptr<std::uint8_t>(y);
-    if (v[0] == 0 && o[0] == 0) push_run(0, y, v, o);
-    if (v[w - 1] == 0 && o[w - 1] == 0) push_run(w - 1, y, v, o);
+    scan_row(y, 0, 0);
+    scan_row(y, w - 1, w - 1);
   }
   while (!stack.empty()) {
     const int i = stack.back();
     stack.pop_back();
     const int y = i / w, xl = i % w;
-    const auto* v = valid.ptr<std::uint8_t>(y);
-    int xr = xl;
-    while (xr + 1 < w && v[xr + 1] == 0) ++xr;
-    for (int ny : {y - 1, y + 1}) {
-      if (ny < 0 || ny >= h) continue;
-      const auto* nv = valid.ptr<std::uint8_t>(ny);
-      auto* no = outside.ptr<std::uint8_t>(ny);
-      for (int x = xl; x <= xr; ++x)
-        if (nv[x] == 0 && no[x] == 0) x = push_run(x, ny, nv, no);
-    }
+    const int xr = find_nonzero(valid.ptr<std::uint8_t>(y), xl + 1, w) - 1;
+    if (y > 0) scan_row(y - 1, xl, xr);
+    if (y + 1 < h) scan_row(y + 1, xl, xr);
   }
 }
 
@@ -121,18 +139,20 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
       const std::uint16_t* src = in.row(y);
       const std::uint8_t* bad = bad_pixels.empty() ? nullptr : bad_pixels.row(y);
       auto* dst = gated.ptr<std::uint16_t>(y);
+      // Without branches (the outline makes them unpredictable): d outside
+      // [near, far] is one unsigned comparison.
+      const auto near = static_cast<unsigned>(p.near_mm), span = static_cast<unsigned>(p.far_mm - p.near_mm);
+      int gated_px = 0, bad_px = 0;
       for (int x = 0; x < w; ++x) {
-        const int d = src[x];
-        std::uint16_t v = src[x];
-        if (d != 0 && (d < p.near_mm || d > p.far_mm)) {
-          v = 0;
-          ++stats.gated_px;
-        } else if (d != 0 && bad && bad[x]) {
-          v = 0;
-          ++stats.bad_px;
-        }
-        dst[x] = v;
+        const unsigned d = src[x];
+        const bool out_of_range = d != 0 && d - near > span;
+        const bool is_bad = d != 0 && !out_of_range && bad != nullptr && bad[x] != 0;
+        gated_px += out_of_range;
+        bad_px += is_bad;
+        dst[x] = out_of_range || is_bad ? 0 : static_cast<std::uint16_t>(d);
       }
+      stats.gated_px += gated_px;
+      stats.bad_px += bad_px;
     }
 
     // Flying pixels: at a depth edge a sensor mixes the two surfaces into
@@ -194,11 +214,14 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
       const auto* g = gated.ptr<std::uint16_t>(y);
       auto* m = median.ptr<std::uint16_t>(y);
       auto* v = valid.ptr<std::uint8_t>(y);
+      int dropped = 0;
       for (int x = 0; x < w; ++x) {
-        if (g[x] == 0) m[x] = 0;
-        if (g[x] != 0 && m[x] == 0) ++stats.median_dropped_px;
-        v[x] = m[x] ? 255 : 0;
+        const std::uint16_t mv = g[x] != 0 ? m[x] : 0;
+        dropped += g[x] != 0 && mv == 0;
+        m[x] = mv;
+        v[x] = mv != 0 ? 255 : 0;
       }
+      stats.median_dropped_px += dropped;
     }
 
     const int r = p.close_px / 2;
@@ -214,11 +237,12 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
       const auto* c = closed.ptr<std::uint8_t>(y);
       const auto* o = outside.ptr<std::uint8_t>(y);
       std::uint16_t* dst = out.row(y);
-      for (int x = 0; x < w; ++x) {
-        if (m[x] != 0 || r == 0 || c[x] == 0 || o[x] != 0) {
-          dst[x] = m[x];
-          continue;
-        }
+      std::memcpy(dst, m, static_cast<std::size_t>(w) * sizeof(std::uint16_t));
+      if (r == 0) continue;
+      // Hole pixels lie in the closing: skip the runs outside it (most of an
+      // open booth's image) eight pixels at a time.
+      for (int x = find_nonzero(c, 0, w); x < w; x = find_nonzero(c, x + 1, w)) {
+        if (m[x] != 0 || o[x] != 0) continue;
         // A hole pixel: take the valid neighbours' mean when they agree.
         int lo = 65535, hi = 0, n = 0;
         long sum = 0;

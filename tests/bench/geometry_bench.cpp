@@ -46,6 +46,8 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
 }
 
+double minimum(const std::vector<double>& v) { return v.empty() ? 0 : *std::min_element(v.begin(), v.end()); }
+
 double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
 // /proc/self/status field in KiB (VmHWM: peak RSS, VmRSS: now); -1 if absent.
@@ -213,15 +215,18 @@ int bench_size(const Size& size, int runs) {
   core::print_quality_table(stdout, columns);
 
   // --- time
-  std::printf("\n  %-40s %14s %14s %14s\n", "median wall time (ms)", "pipeline", "full grid", "shadow 12.5");
+  // The minimum is what a run takes when nothing else wants the core; the
+  // median is what to expect on a shared one.
+  std::printf("\n  %-40s %14s %14s %14s %14s\n", "median wall time (ms)", "pipeline", "full grid", "shadow 12.5",
+              "pipeline min");
   for (core::Stage s : kGeometryStages)
-    std::printf("  %-40s %14.3f %14s %14s\n", core::stage_name(s), median(stage_ms[static_cast<std::size_t>(s)]),
-                "", "");
+    std::printf("  %-40s %14.3f %14s %14s %14.3f\n", core::stage_name(s),
+                median(stage_ms[static_cast<std::size_t>(s)]), "", "", minimum(stage_ms[static_cast<std::size_t>(s)]));
   std::printf("  %-40s %14s %14.3f %14.3f\n", "filter + segment (the baselines' input)", "", median(prep_ms),
               median(prep_ms));
   std::printf("  %-40s %14s %14.3f %14.3f\n", "grid meshing", "", median(grid_ms), median(shadow_ms));
-  std::printf("  %-40s %14.3f %14.3f %14.3f\n", "geometry total (stages 1-10)", median(geometry_ms),
-              median(prep_ms) + median(grid_ms), median(prep_ms) + median(shadow_ms));
+  std::printf("  %-40s %14.3f %14.3f %14.3f %14.3f\n", "geometry total (stages 1-10)", median(geometry_ms),
+              median(prep_ms) + median(grid_ms), median(prep_ms) + median(shadow_ms), minimum(geometry_ms));
   std::printf("  %-40s %14.3f %14s %14s\n", "track", median(stage_ms[static_cast<std::size_t>(core::Stage::Track)]),
               "", "");
   std::printf("  %-40s %14.3f %14s %14s\n", "texture",
