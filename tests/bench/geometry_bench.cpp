@@ -132,7 +132,7 @@ int bench_size(const Size& size, int runs) {
 
   std::vector<std::vector<double>> stage_ms(core::kStageCount);
   std::vector<double> geometry_ms, total_ms, wall_ms;
-  long alloc_min = -1, alloc_max = -1, ours_max = 0, bytes_max = 0;
+  long alloc_min = -1, alloc_max = -1, bytes_max = 0;
   std::uint64_t checksum = 0;
   bool checksum_stable = true;
   core::ReconstructStats last{};
@@ -161,10 +161,13 @@ int bench_size(const Size& size, int runs) {
     wall_ms.push_back(ms(t0, t1));
     alloc_min = alloc_min < 0 ? counts.total() : std::min(alloc_min, counts.total());
     alloc_max = std::max(alloc_max, counts.total());
-    ours_max = std::max(ours_max, counts.ours);
     bytes_max = std::max(bytes_max, counts.bytes);
   }
   const long peak_kib = status_kib("VmHWM");
+  // One more warm run, its allocations attributed by call stack.
+  test::start_allocation_trace();
+  const bool traced_ok = static_cast<bool>(reconstructor.run(capture));
+  const test::AllocationTrace trace = test::stop_allocation_trace();
 
   // --- the baselines, on the pipeline's stages 1-2 output
   const core::ReconstructParams defaults;
@@ -238,9 +241,13 @@ int bench_size(const Size& size, int runs) {
               sorted.front(), median(geometry_ms), sorted.back());
 
   // --- memory
-  std::printf("\n  heap allocations per warm run(): %ld..%ld (from this executable's code: at most %ld; %ld bytes "
-              "requested at most)\n",
-              alloc_min, alloc_max, ours_max, bytes_max);
+  std::printf("\n  heap allocations per warm run() (stages 1-12): %ld..%ld, at most %ld bytes requested\n", alloc_min,
+              alloc_max, bytes_max);
+  std::printf("  by call stack (one more warm run%s): %ld by core/ itself, %ld by libraries inside core's calls:\n",
+              traced_ok ? "" : ", which failed", trace.core_direct, trace.core_via_library);
+  for (const test::AllocationSite& site : trace.sites)
+    std::printf("    %5ld  %s%s%s\n", site.count, site.function.c_str(), site.library.empty() ? "" : "  inside ",
+                site.library.c_str());
   std::printf("  heap allocations per baseline meshing: full grid %ld, shadow %ld\n", grid_allocs, shadow_allocs);
   std::printf("  RSS: %ld KiB before the Reconstructor, %ld KiB once constructed (Limits defaults: %dx%d, %d samples, "
               "%d triangles); peak during the runs %ld KiB%s\n",
