@@ -23,36 +23,76 @@ void make_disc(cv::Mat& kernel, int k) {
   }
 }
 
+// First x' in [x, end) with p[x'] != 0 (end if none), eight bytes at a time.
+int find_nonzero(const std::uint8_t* p, int x, int end) {
+  for (std::uint64_t word; x + 8 <= end; x += 8) {
+    std::memcpy(&word, p + x, sizeof word);
+    if (word != 0) break;
+  }
+  while (x < end && p[x] == 0) ++x;
+  return x;
+}
+
+// First x' in [x, end) with p[x'] == 0 in a 0/255 mask (end if none).
+int find_zero(const std::uint8_t* p, int x, int end) {
+  for (std::uint64_t word; x + 8 <= end; x += 8) {
+    std::memcpy(&word, p + x, sizeof word);
+    if (word != ~std::uint64_t{0}) break;
+  }
+  while (x < end && p[x] != 0) ++x;
+  return x;
+}
+
 // Marks in `outside` every zero pixel of `valid` 4-connected to the border
 // through zero pixels: such pixels belong to the background or to a notch of
 // the outline, never to a hole, so the closing must not fill them.
+//
+// Run by run (the background is most of the image, and a pixel-by-pixel
+// flood was the filter's largest cost): a maximal run of zero pixels in a
+// row is marked whole when first reached, so a run is always either wholly
+// marked or not at all; the stack holds one entry per run, its left end, and
+// on popping it the run ends where the zero pixels stop. Every pixel is in
+// at most one run: the stack's capacity of w*h never grows.
 void mark_outside(const cv::Mat& valid, cv::Mat& outside, std::vector<std::int32_t>& stack) {
   const int w = valid.cols, h = valid.rows;
   // Row by row: Mat::setTo converts its Scalar through a heap-allocated Mat.
   for (int y = 0; y < h; ++y) std::memset(outside.ptr(y), 0, static_cast<std::size_t>(w));
   stack.clear();
-  auto push = [&](int x, int y) {
-    if (valid.at<std::uint8_t>(y, x) == 0 && outside.at<std::uint8_t>(y, x) == 0) {
-      outside.at<std::uint8_t>(y, x) = 1;
-      stack.push_back(y * w + x);  // capacity w*h: each pixel is pushed at most once
+  // Marks the unmarked run of zero pixels through (x, y); returns its right end.
+  auto push_run = [&](int x, int y, const std::uint8_t* v, std::uint8_t* o) {
+    int xl = x;
+    while (xl > 0 && v[xl - 1] == 0) --xl;
+    const int xr = find_nonzero(v, x + 1, w) - 1;
+    std::memset(o + xl, 1, static_cast<std::size_t>(xr - xl + 1));
+    stack.push_back(y * w + xl);
+    return xr;
+  };
+  // Pushes every unmarked zero run of row y meeting [xl, xr].
+  auto scan_row = [&](int y, int xl, int xr) {
+    const auto* v = valid.ptr<std::uint8_t>(y);
+    auto* o = outside.ptr<std::uint8_t>(y);
+    for (int x = xl; x <= xr;) {
+      if (v[x] != 0) {
+        x = find_zero(v, x + 1, xr + 1);
+        continue;
+      }
+      const int run_end = o[x] == 0 ? push_run(x, y, v, o) : find_nonzero(v, x + 1, xr + 1) - 1;
+      x = run_end + 2;  // run_end + 1 is not zero (or past the range)
     }
   };
-  for (int x = 0; x < w; ++x) {
-    push(x, 0);
-    push(x, h - 1);
-  }
-  for (int y = 0; y < h; ++y) {
-    push(0, y);
-    push(w - 1, y);
+  scan_row(0, 0, w - 1);
+  if (h > 1) scan_row(h - 1, 0, w - 1);
+  for (int y = 1; y + 1 < h; ++y) {
+    scan_row(y, 0, 0);
+    scan_row(y, w - 1, w - 1);
   }
   while (!stack.empty()) {
     const int i = stack.back();
     stack.pop_back();
-    const int x = i % w, y = i / w;
-    if (x > 0) push(x - 1, y);
-    if (x + 1 < w) push(x + 1, y);
-    if (y > 0) push(x, y - 1);
-    if (y + 1 < h) push(x, y + 1);
+    const int y = i / w, xl = i % w;
+    const int xr = find_nonzero(valid.ptr<std::uint8_t>(y), xl + 1, w) - 1;
+    if (y > 0) scan_row(y - 1, xl, xr);
+    if (y + 1 < h) scan_row(y + 1, xl, xr);
   }
 }
 
@@ -99,18 +139,20 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
       const std::uint16_t* src = in.row(y);
       const std::uint8_t* bad = bad_pixels.empty() ? nullptr : bad_pixels.row(y);
       auto* dst = gated.ptr<std::uint16_t>(y);
+      // Without branches (the outline makes them unpredictable): d outside
+      // [near, far] is one unsigned comparison.
+      const auto near = static_cast<unsigned>(p.near_mm), span = static_cast<unsigned>(p.far_mm - p.near_mm);
+      int gated_px = 0, bad_px = 0;
       for (int x = 0; x < w; ++x) {
-        const int d = src[x];
-        std::uint16_t v = src[x];
-        if (d != 0 && (d < p.near_mm || d > p.far_mm)) {
-          v = 0;
-          ++stats.gated_px;
-        } else if (d != 0 && bad && bad[x]) {
-          v = 0;
-          ++stats.bad_px;
-        }
-        dst[x] = v;
+        const unsigned d = src[x];
+        const bool out_of_range = d != 0 && d - near > span;
+        const bool is_bad = d != 0 && !out_of_range && bad != nullptr && bad[x] != 0;
+        gated_px += out_of_range;
+        bad_px += is_bad;
+        dst[x] = out_of_range || is_bad ? 0 : static_cast<std::uint16_t>(d);
       }
+      stats.gated_px += gated_px;
+      stats.bad_px += bad_px;
     }
 
     // Flying pixels: at a depth edge a sensor mixes the two surfaces into
@@ -121,27 +163,35 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     // depths is dropped unless enough of them agree with it.
     if (p.flying_min_neighbours > 0) {
       gated.copyTo(median);  // scratch (same size and type, no allocation): the values before rejection
+      // Neighbour q of a pixel of depth d: agrees (|q - d| <= tol), is nearer
+      // (q < d - tol) or is farther (q > d + tol, or no depth).
       for (int y = 0; y < h; ++y) {
         const auto* row = median.ptr<std::uint16_t>(y);
+        const auto* up = y > 0 ? median.ptr<std::uint16_t>(y - 1) : nullptr;
+        const auto* down = y + 1 < h ? median.ptr<std::uint16_t>(y + 1) : nullptr;
         auto* dst = gated.ptr<std::uint16_t>(y);
         for (int x = 0; x < w; ++x) {
           const int d = row[x];
           if (d == 0) continue;
           const int tol = std::max(p.flying_tol_mm, d * p.flying_tol_per_mille / 1000);
           int agree = 0, nearer = 0, farther = 0;
-          for (int dy = -1; dy <= 1; ++dy) {
-            const int yy = y + dy;
-            if (yy < 0 || yy >= h) continue;
-            const auto* nrow = median.ptr<std::uint16_t>(yy);
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int xx = x + dx;
-              if ((dx == 0 && dy == 0) || xx < 0 || xx >= w) continue;
-              const int q = nrow[xx];
-              agree += q != 0 && std::abs(q - d) <= tol;
-              nearer += q != 0 && q < d - tol;
-              farther += q == 0 || q > d + tol;
+          auto look = [&](int q) {
+            if (q == 0) {
+              ++farther;
+            } else if (q < d - tol) {
+              ++nearer;
+            } else if (q > d + tol) {
+              ++farther;
+            } else {
+              ++agree;
             }
-          }
+          };
+          const int x0 = std::max(0, x - 1), x1 = std::min(w - 1, x + 1);
+          for (const std::uint16_t* nrow : {up, down})
+            if (nrow)
+              for (int xx = x0; xx <= x1; ++xx) look(nrow[xx]);
+          if (x > 0) look(row[x - 1]);
+          if (x + 1 < w) look(row[x + 1]);
           // Only a value between two surfaces (neighbours both nearer and
           // farther, "no depth" counting as far) is a mixed pixel; a lone
           // spike or dip on a surface is the median's.
@@ -164,11 +214,14 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
       const auto* g = gated.ptr<std::uint16_t>(y);
       auto* m = median.ptr<std::uint16_t>(y);
       auto* v = valid.ptr<std::uint8_t>(y);
+      int dropped = 0;
       for (int x = 0; x < w; ++x) {
-        if (g[x] == 0) m[x] = 0;
-        if (g[x] != 0 && m[x] == 0) ++stats.median_dropped_px;
-        v[x] = m[x] ? 255 : 0;
+        const std::uint16_t mv = g[x] != 0 ? m[x] : 0;
+        dropped += g[x] != 0 && mv == 0;
+        m[x] = mv;
+        v[x] = mv != 0 ? 255 : 0;
       }
+      stats.median_dropped_px += dropped;
     }
 
     const int r = p.close_px / 2;
@@ -184,11 +237,12 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
       const auto* c = closed.ptr<std::uint8_t>(y);
       const auto* o = outside.ptr<std::uint8_t>(y);
       std::uint16_t* dst = out.row(y);
-      for (int x = 0; x < w; ++x) {
-        if (m[x] != 0 || r == 0 || c[x] == 0 || o[x] != 0) {
-          dst[x] = m[x];
-          continue;
-        }
+      std::memcpy(dst, m, static_cast<std::size_t>(w) * sizeof(std::uint16_t));
+      if (r == 0) continue;
+      // Hole pixels lie in the closing: skip the runs outside it (most of an
+      // open booth's image) eight pixels at a time.
+      for (int x = find_nonzero(c, 0, w); x < w; x = find_nonzero(c, x + 1, w)) {
+        if (m[x] != 0 || o[x] != 0) continue;
         // A hole pixel: take the valid neighbours' mean when they agree.
         int lo = 65535, hi = 0, n = 0;
         long sum = 0;
