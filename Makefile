@@ -337,7 +337,7 @@ DEB_ARM64_HOST := crossbuild-essential-arm64 qemu-user-static qemu-user
 # headers of OpenMesh, Eigen, nlohmann-json and CGAL are the host's).
 DEB_ARM64_TARGET := libopencv-core-dev libopencv-imgproc-dev libopencv-video-dev libopenmesh1 \
   libpng-dev libturbojpeg0-dev libtomlplusplus-dev libgpiod-dev libsystemd-dev libcamera-dev \
-  libgtest-dev libgmock-dev libbenchmark-dev libgmp-dev libmpfr-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libgmp-dev libmpfr-dev libtinyobjloader-dev
 ARM64_PREFIX := aarch64-linux-gnu-
 ARM64_BUILD := build/arm64
 # Programs run under qemu-user are built without libcamera: arm64 libcamera.so
