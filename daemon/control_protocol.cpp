@@ -139,6 +139,10 @@ std::expected<Request, ProtocolError> parse_request_unchecked(std::string_view l
     return protocol_fail(ErrorCode::TooLong, "request of " + std::to_string(line.size()) +
                                                  " bytes exceeds control.max_line_bytes = " +
                                                  std::to_string(limits.max_line_bytes));
+  // nlohmann's lexer takes a NUL byte for the end of input, so
+  // '{"cmd":"status"}\0anything' would parse as status: refuse NUL outright.
+  if (const auto nul = line.find('\0'); nul != std::string_view::npos)
+    return protocol_fail(ErrorCode::BadJson, "not JSON: a NUL byte at offset " + std::to_string(nul));
   // The non-throwing overload: a parse error yields a discarded value.
   json doc = json::parse(line.begin(), line.end(), nullptr, /*allow_exceptions=*/false);
   if (doc.is_discarded()) return protocol_fail(ErrorCode::BadJson, "not JSON: " + quoted_prefix(line));

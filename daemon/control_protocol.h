@@ -94,7 +94,7 @@ struct ParseLimits {
 
 // Parses one request line (without its '\n'; a trailing '\r' is tolerated).
 // Errors: too_long (line.size() > max_line_bytes, checked before parsing),
-// bad_json (not JSON, or JSON but not an object), bad_request (no "cmd", "cmd"
+// bad_json (not JSON, a NUL byte anywhere, or JSON but not an object), bad_request (no "cmd", "cmd"
 // not a string, "wait" not a boolean, "id" missing or not a valid id, an
 // unknown field), unknown_command. Never throws.
 std::expected<Request, ProtocolError> parse_request(std::string_view line, const ParseLimits& limits = {});

@@ -112,6 +112,18 @@ TEST(ControlProtocol, OversizedLineIsTooLongWhateverItContains) {
   EXPECT_EQ(parse_request(at_limit + " ", limits).error().code, ErrorCode::TooLong);
 }
 
+TEST(ControlProtocol, ANulByteAnywhereIsBadJsonNotTheEndOfTheLine) {
+  using namespace std::string_literals;
+  // The JSON parser alone would stop at the NUL and accept the first two.
+  for (const std::string& line : {"{\"cmd\":\"status\"}\0"s, "{\"cmd\":\"status\"}\0{\"cmd\":\"capture\"}"s,
+                                 "\0{\"cmd\":\"status\"}"s, "{\"cmd\":\"st\0atus\"}"s}) {
+    auto request = parse_request(line);
+    ASSERT_FALSE(request.has_value()) << "accepted " << ::testing::PrintToString(line);
+    EXPECT_EQ(request.error().code, ErrorCode::BadJson) << request.error().message;
+    EXPECT_NE(request.error().message.find("NUL"), std::string::npos) << request.error().message;
+  }
+}
+
 TEST(ControlProtocol, TrailingCarriageReturnIsTolerated) {
   auto request = parse_request("{\"cmd\":\"list\"}\r");
   ASSERT_TRUE(request.has_value()) << request.error().message;
