@@ -16,7 +16,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -376,6 +379,233 @@ TEST(ControlServer, HalfClosedClientStillGetsItsAnswer) {
   ASSERT_TRUE(h.pump_until([&] { c.poll_line(); return c.eof; }));
   ASSERT_NE(c.pending.find('\n'), std::string::npos) << "no answer before the close";
   EXPECT_EQ(json::parse(c.take_line())["ok"], true);
+}
+
+// ---------------------------------------------------------------- hostile streams
+// What a broken or hostile peer can send on the stream: far too long lines,
+// no newline before the end, a burst of requests, a request a byte at a time,
+// NUL bytes, bytes that are not UTF-8. Each gets the right answer or a clear
+// error, and the server keeps serving everyone else.
+
+// Every answer line available now, parsed; an answer that is not a JSON
+// object (or not valid UTF-8, which nlohmann refuses) is a failure.
+std::vector<json> drain_answers(TestClient& c) {
+  std::vector<json> answers;
+  while (c.poll_line()) {
+    const std::string line = c.take_line();
+    EXPECT_EQ(line.find('\0'), std::string::npos) << "raw NUL in an answer";
+    json doc = json::parse(line, nullptr, false);
+    EXPECT_TRUE(doc.is_object()) << "answer is not a JSON object in UTF-8: " << line.substr(0, 200);
+    answers.push_back(std::move(doc));
+  }
+  return answers;
+}
+
+// Sends all of `data`, running the loop whenever the socket is full.
+void send_all(Harness& h, TestClient& c, const std::string& data) {
+  std::size_t off = 0;
+  const auto end = Clock::now() + std::chrono::seconds(30);
+  while (off < data.size() && Clock::now() < end) {
+    const ssize_t n = ::send(c.fd, data.data() + off, data.size() - off, MSG_NOSIGNAL);
+    if (n > 0) {
+      off += static_cast<std::size_t>(n);
+    } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      h.pump_once(1);
+    } else {
+      ADD_FAILURE() << "send: " << std::strerror(errno);
+      return;
+    }
+  }
+  EXPECT_EQ(off, data.size()) << "the server stopped reading";
+}
+
+TEST(ControlServer, AMegabyteLineIsOneTooLongWhileAnotherPeerIsServed) {
+  Harness h;  // max_line_bytes 4096
+  ASSERT_TRUE(h.server);
+  TestClient flood(h.server->path()), other(h.server->path());
+  const std::string chunk(64 * 1024, 'x');
+  std::vector<json> flood_answers;
+  for (int i = 0; i < 16; ++i) {  // 1 MiB without a newline
+    send_all(h, flood, chunk);
+    for (auto& a : drain_answers(flood)) flood_answers.push_back(std::move(a));
+    // The other peer is answered while the flood goes on.
+    EXPECT_EQ(exchange(h, other, "{\"cmd\":\"status\"}\n")["ok"], true) << "after " << (i + 1) * 64 << " KiB of flood";
+  }
+  send_all(h, flood, "\n{\"cmd\":\"list\"}\n");
+  ASSERT_TRUE(h.pump_until([&] {
+    for (auto& a : drain_answers(flood)) flood_answers.push_back(std::move(a));
+    return flood_answers.size() >= 2;
+  })) << "expected too_long then the list, got " << flood_answers.size() << " answers";
+  h.pump_until([] { return false; }, 50);
+  for (auto& a : drain_answers(flood)) flood_answers.push_back(std::move(a));
+  ASSERT_EQ(flood_answers.size(), 2u) << "one over-long line must get exactly one answer";
+  EXPECT_EQ(flood_answers[0]["error"], "too_long");
+  EXPECT_NE(flood_answers[0]["message"].get<std::string>().find("control.max_line_bytes"), std::string::npos)
+      << flood_answers[0].dump();
+  EXPECT_TRUE(flood_answers[1]["scans"].is_array()) << flood_answers[1].dump();
+  EXPECT_EQ(h.server->client_count(), 2);
+}
+
+TEST(ControlServer, ALastLineWithoutNewlineIsAnsweredBeforeTheClose) {
+  ControlServerParams params;
+  params.max_line_bytes = 64;
+  Harness h(params);
+  ASSERT_TRUE(h.server);
+  struct Case {
+    std::string data;
+    const char* error;  // nullptr: ok
+  } cases[] = {{"{\"cmd\":\"list\"}", nullptr},
+               {"not json at all", "bad_json"},
+               {"{\"cmd\":\"status\"}\n{\"cmd\":\"fly\"}", "unknown_command"},
+               {std::string(64, ' ') + "x", "too_long"},       // one byte over, no newline
+               {std::string(100000, 'x'), "too_long"}};        // far over, no newline
+  for (const auto& k : cases) {
+    SCOPED_TRACE(k.data.substr(0, 40));
+    TestClient c(h.server->path());
+    c.send(k.data);
+    ::shutdown(c.fd, SHUT_WR);
+    std::vector<json> answers;
+    ASSERT_TRUE(h.pump_until([&] {
+      for (auto& a : drain_answers(c)) answers.push_back(std::move(a));
+      return c.eof;
+    })) << "the server did not close after the end of input";
+    ASSERT_FALSE(answers.empty()) << "closed without answering the last line";
+    const json& last = answers.back();
+    if (k.error) {
+      EXPECT_EQ(last["ok"], false) << last.dump();
+      EXPECT_EQ(last["error"], k.error) << last.dump();
+    } else {
+      EXPECT_EQ(last["ok"], true) << last.dump();
+    }
+    const std::size_t lines = static_cast<std::size_t>(std::count(k.data.begin(), k.data.end(), '\n')) + 1;
+    EXPECT_EQ(answers.size(), lines) << "one answer per line";
+    ASSERT_TRUE(h.pump_until([&] { return h.server->client_count() == 0; }));
+  }
+}
+
+TEST(ControlServer, ThousandsOfRequestsInOneBurstAreAllAnsweredInOrder) {
+  Harness h;
+  ASSERT_TRUE(h.server);
+  TestClient c(h.server->path()), other(h.server->path());
+  // 4,000 requests, ~100 KB: many times the 4 KiB input buffer, and with
+  // their answers (~300 KB) more than the socket buffers hold, so the server
+  // must pause this client and resume it without losing or reordering a line.
+  const char* kinds[] = {"{\"cmd\":\"status\"}\n", "{\"cmd\":\"list\"}\n", "{\"cmd\":\"get\",\"id\":\"scan-b\"}\n",
+                         "{\"cmd\":\"get\",\"id\":\"nope\"}\n"};
+  constexpr int kRequests = 4000;
+  std::string burst;
+  for (int i = 0; i < kRequests; ++i) burst += kinds[i % 4];
+  std::size_t off = 0;
+  std::vector<json> answers;
+  const auto end = Clock::now() + std::chrono::seconds(60);
+  int round = 0;
+  while ((off < burst.size() || answers.size() < kRequests) && Clock::now() < end) {
+    if (off < burst.size()) {
+      const ssize_t n = ::send(c.fd, burst.data() + off, burst.size() - off, MSG_NOSIGNAL);
+      if (n > 0) off += static_cast<std::size_t>(n);
+    }
+    h.pump_once(1);
+    // Read only now and then: the client is slower than the server.
+    if (++round % 4 == 0 || off == burst.size())
+      for (auto& a : drain_answers(c)) answers.push_back(std::move(a));
+  }
+  ASSERT_EQ(answers.size(), static_cast<std::size_t>(kRequests)) << off << " of " << burst.size() << " bytes sent";
+  for (int i = 0; i < kRequests; ++i) {
+    const json& a = answers[static_cast<std::size_t>(i)];
+    switch (i % 4) {
+      case 0: ASSERT_EQ(a["state"], "ready") << "answer " << i << ": " << a.dump(); break;
+      case 1: ASSERT_TRUE(a["scans"].is_array()) << "answer " << i << ": " << a.dump(); break;
+      case 2: ASSERT_EQ(a["scan"], "scan-b") << "answer " << i << ": " << a.dump(); break;
+      case 3: ASSERT_EQ(a["error"], "not_found") << "answer " << i << ": " << a.dump(); break;
+    }
+  }
+  EXPECT_EQ(h.handler.commands.size(), static_cast<std::size_t>(kRequests));
+  EXPECT_EQ(exchange(h, other, "{\"cmd\":\"status\"}\n")["ok"], true);
+}
+
+TEST(ControlServer, ARequestSentAByteAtATimeIsAnsweredOnceWhole) {
+  Harness h;
+  ASSERT_TRUE(h.server);
+  TestClient slow(h.server->path()), other(h.server->path());
+  const std::string request = "{\"cmd\":\"get\",\"id\":\"scan-b\"}\r\n";
+  for (std::size_t i = 0; i < request.size(); ++i) {
+    slow.send(request.substr(i, 1));
+    h.pump_once(1);
+    if (i + 1 < request.size()) {
+      ASSERT_FALSE(slow.poll_line()) << "answered after " << i + 1 << " of " << request.size() << " bytes";
+      if (i % 8 == 0) {
+        EXPECT_EQ(exchange(h, other, "{\"cmd\":\"list\"}\n")["ok"], true) << "other peer, byte " << i;
+      }
+    }
+  }
+  ASSERT_TRUE(h.pump_until([&] { return slow.poll_line(); }));
+  const json a = json::parse(slow.take_line());
+  EXPECT_EQ(a["ok"], true) << a.dump();
+  EXPECT_EQ(a["scan"], "scan-b") << a.dump();
+  h.pump_until([] { return false; }, 30);
+  EXPECT_FALSE(slow.poll_line()) << "more than one answer";
+  EXPECT_EQ(h.handler.commands.size(), 1u + (request.size() - 2) / 8 + 1);
+}
+
+TEST(ControlServer, NulBytesAreBadJsonAndTheConnectionStaysUsable) {
+  Harness h;
+  ASSERT_TRUE(h.server);
+  TestClient c(h.server->path());
+  using namespace std::string_literals;
+  const std::string cases[] = {"{\"cmd\":\"status\"}\0"s, "\0{\"cmd\":\"status\"}"s, "\0"s, "\0\0\0\0"s,
+                               "{\"cmd\":\"sta\0tus\"}"s, "{\"cmd\":\"get\",\"id\":\"scan-b\0\"}"s,
+                               "{\"cmd\"\0:\"list\"}"s};
+  for (const auto& line : cases) {
+    SCOPED_TRACE(::testing::PrintToString(line));
+    ASSERT_NE(line.find('\0'), std::string::npos);
+    c.send(line + "\n");
+    std::vector<json> answers;
+    ASSERT_TRUE(h.pump_until([&] {
+      for (auto& a : drain_answers(c)) answers.push_back(std::move(a));
+      return !answers.empty() || c.eof;
+    }));
+    ASSERT_EQ(answers.size(), 1u);
+    EXPECT_EQ(answers[0]["error"], "bad_json") << answers[0].dump();
+    EXPECT_TRUE(answers[0]["message"].is_string());
+  }
+  EXPECT_TRUE(h.handler.commands.empty()) << "a request with a NUL reached the handler";
+  EXPECT_EQ(exchange(h, c, "{\"cmd\":\"status\"}\n")["ok"], true);
+}
+
+TEST(ControlServer, BytesThatAreNotUtf8AreRefusedAndEveryAnswerIsUtf8) {
+  Harness h;
+  ASSERT_TRUE(h.server);
+  TestClient c(h.server->path());
+  const std::string accented = "x" + [] {
+    std::string s;
+    for (int i = 0; i < 30; ++i) s += "\xc3\xa4";  // "ä": the 40-byte quote cuts one in half
+    return s;
+  }();
+  struct Case {
+    std::string line;
+    const char* error;
+  } cases[] = {
+      {"{\"cmd\":\"st\xff\"}", "bad_json"},                  // a byte never valid in UTF-8
+      {"{\"cmd\":\"get\",\"id\":\"\xc3\x28\"}", "bad_json"},  // a lead byte without its continuation
+      {"{\"cmd\":\"\xc0\xaf\"}", "bad_json"},                 // an over-long encoding of '/'
+      {"{\"cmd\":\"\xed\xa0\x80\"}", "bad_json"},             // a UTF-16 surrogate
+      {"\xfe\xff\xfe\xff", "bad_json"},                       // not even the start of JSON
+      {"{\"cmd\":\"" + accented + "\"}", "unknown_command"},  // valid UTF-8, echoed cut short
+      {"{\"cmd\":\"get\",\"id\":\"sc\xc3\xa4n\"}", "bad_request"},  // valid UTF-8, not an id
+  };
+  for (const auto& k : cases) {
+    SCOPED_TRACE(::testing::PrintToString(k.line));
+    c.send(k.line + "\n");
+    std::vector<json> answers;
+    ASSERT_TRUE(h.pump_until([&] {
+      for (auto& a : drain_answers(c)) answers.push_back(std::move(a));
+      return !answers.empty() || c.eof;
+    }));
+    ASSERT_EQ(answers.size(), 1u);
+    EXPECT_EQ(answers[0]["error"], k.error) << answers[0].dump();
+  }
+  EXPECT_TRUE(h.handler.commands.empty());
+  EXPECT_EQ(exchange(h, c, "{\"cmd\":\"status\"}\n")["ok"], true);
 }
 
 TEST(ControlServer, CloseAllTellsWaitingClientsTheDaemonIsStopping) {
