@@ -387,6 +387,7 @@ help:
 #   make fuzz                  clang + libFuzzer + ASan/UBSan: each tests/fuzz/*_fuzz.cpp
 #                              for FUZZ_SECONDS (300), FUZZ_TIMEOUT s per input (10)
 #   make soak                  2,000 captures on the real daemon; LeakSanitizer over 50
+#                              (SOAK_CAPTURES, SOAK_LEAK_CAPTURES)
 SAN_TESTS ?= 1
 SAN_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
@@ -446,10 +447,17 @@ fuzz:
 
 SOAK_CAPTURES ?= 2000
 SOAK_LEAK_CAPTURES ?= 50
+# The leak check's daemon: the normal build's objects relinked with the
+# standalone LeakSanitizer (-fsanitize=leak only replaces malloc, so nothing
+# is recompiled; a whole ASan build is an hour on a shared 2-core machine).
+SOAK_LEAK_DAEMON := $(BUILD)/lsan/boothscand
+$(SOAK_LEAK_DAEMON): $(call obj,$(DAEMON_MAIN)) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CXX) $(LDFLAGS_ALL) -fsanitize=leak -o $@ $(call obj,$(DAEMON_MAIN)) $(ALL_LIBS) $(LINK_LIBS)
 soak:
-	@$(MAKE) --no-print-directory -j$(JOBS) $(BIN_CLI) $(BIN_DAEMON)
-	@$(MAKE) --no-print-directory -j$(JOBS) SANITIZE=address,undefined build/asan/bin/boothscand
-	@tests/soak/soak.sh $(BUILD) $(SOAK_CAPTURES) build/asan $(SOAK_LEAK_CAPTURES)
+	@$(MAKE) --no-print-directory -j$(JOBS) $(BIN_CLI) $(BIN_DAEMON) $(SOAK_LEAK_DAEMON)
+	@tests/soak/soak.sh $(BUILD) $(SOAK_CAPTURES) $(SOAK_LEAK_DAEMON) $(SOAK_LEAK_CAPTURES)
 # ---------------------------------------------------------------- end reliability
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
