@@ -421,7 +421,7 @@ FUZZ_BINS := $(patsubst tests/fuzz/%.cpp,$(BUILD)/fuzz/%,$(FUZZ_SRC))
 # Each target links only the sources it exercises (a whole instrumented build
 # is long on a shared machine); the reconstruction needs all of core/.
 FUZZ_IMAGE := core/image_io.cpp core/atomic_file.cpp core/error.cpp core/frame.cpp
-FUZZ_DEPS_control_protocol := daemon/control_protocol.cpp core/error.cpp
+FUZZ_DEPS_control_protocol := daemon/control_protocol.cpp daemon/control_server.cpp core/error.cpp
 FUZZ_DEPS_config := $(CONFIG_SRC) core/error.cpp
 FUZZ_DEPS_recording_json := core/recording.cpp $(FUZZ_IMAGE)
 FUZZ_DEPS_image_decode := $(FUZZ_IMAGE)
