@@ -126,10 +126,15 @@ struct Rig {
     for (int i = 0; i < n; ++i)
       for (ControlServer* s : {small.get(), large.get()})
         if (s->owns(events[i].data.fd)) s->handle(events[i].data.fd, events[i].events);
-    for (ClientId id : handler.deferred)
-      for (ControlServer* s : {small.get(), large.get()})
-        s->reply(id, calibrate_response({10, 0.5, "/var/lib/boothscan/background.png", 0.9}));
-    handler.deferred.clear();
+    // A reply dispatches the client's next buffered line, which may be
+    // another calibrate: take the list before replying.
+    while (!handler.deferred.empty()) {
+      std::vector<ClientId> now;
+      now.swap(handler.deferred);
+      for (ClientId id : now)
+        for (ControlServer* s : {small.get(), large.get()})
+          s->reply(id, calibrate_response({10, 0.5, "/var/lib/boothscan/background.png", 0.9}));
+    }
   }
 };
 
