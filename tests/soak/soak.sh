@@ -82,7 +82,7 @@ max_transient=0
 fail=0
 start_daemon "$build/bin/boothscand" "$work/soak" || exit 1
 printf '%8s %10s %5s %8s %14s\n' captures rss_kb fds threads ms_per_capture
-rss100= fds100= thr100=
+rss100= fds100= thr100= rss_last=
 t0=$(date +%s%N)
 for i in $(seq "$captures"); do
   capture || { fail=1; break; }
@@ -100,7 +100,7 @@ for i in $(seq "$captures"); do
 done
 echo "soak: at most $max_transient recording or .partial files open at a sample"
 if [ "$max_transient" -gt 2 ]; then echo "soak: $max_transient recording or .partial files open at once (at most 2 expected)"; fail=1; fi
-if [ -n "$rss100" ] && [ "$fail" -eq 0 ]; then
+if [ -n "$rss100" ] && [ -n "$rss_last" ]; then
   growth=$(echo "($rss_last - $rss100) * 100 / $rss100" | bc -l)
   printf 'soak: RSS %d kB after 100, %d kB after %d captures (%+.2f %%)\n' "$rss100" "$rss_last" "$captures" "$growth"
   if [ "$(echo "$growth > 2 || $growth < -2" | bc -l)" -eq 1 ]; then echo "soak: RSS moved more than 2 %"; fail=1; fi
