@@ -31,6 +31,7 @@
 
 #include "tests/support/temp_dir.h"
 #include "tools/commands.h"
+#include "tests/support/emulation.h"
 
 namespace boothscan::daemon {
 namespace {
@@ -716,6 +717,7 @@ TEST(ControlServer, AdoptedListeningSocketServes) {
 }
 
 TEST(ControlServer, PeerOutsideUserAndGroupIsRefused) {
+  if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
   if (::geteuid() != 0) GTEST_SKIP() << "needs root to connect as another user";
   ControlServerParams params;
   params.mode = 0666;  // the filesystem lets anyone in: only the peer check stands
@@ -826,6 +828,7 @@ CliResult run_cli(Harness& h, const std::vector<std::string>& args, const std::v
 class ControlCli : public ::testing::Test {
  protected:
   void SetUp() override {
+  if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
     if (!std::filesystem::exists(cli_path())) GTEST_SKIP() << cli_path() << " not built (make)";
     ASSERT_TRUE(h.server);
   }
