@@ -2,10 +2,14 @@
 # Installs the Debian packages named on the command line that are not yet
 # installed (so a second run does nothing), with sudo when not root.
 set -euo pipefail
+# With a foreign architecture added (make deps-arm64) a package may be
+# installed for several; it counts when installed for this machine's
+# architecture (or for all).
+arch=$(dpkg --print-architecture)
 missing=()
 for pkg in "$@"; do
-  status=$(dpkg-query -W -f='${db:Status-Status}' "$pkg" 2>/dev/null || true)
-  [ "$status" = installed ] || missing+=("$pkg")
+  status=$(dpkg-query -W -f='${db:Status-Status} ${Architecture}\n' "$pkg" 2>/dev/null || true)
+  grep -qx "installed \($arch\|all\)" <<<"$status" || missing+=("$pkg")
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "deps: all ${#} Debian packages present"
