@@ -113,7 +113,15 @@ TEST(GeometryQualitySeeds, TheMeshIsValidOn200RandomSeeds) {
   for (std::uint64_t seed = 1; seed <= 200; ++seed) {
     const auto scenario = synth::all_scenarios()[seed % synth::all_scenarios().size()];
     const GeometryRun r = reconstruct_and_evaluate({scenario, synth::BoothKind::Open, false}, seed);
-    if (!r.report.validity.valid()) ++invalid;
+    if (!r.report.validity.valid()) {
+      ++invalid;
+      const auto& v = r.report.validity;
+      std::printf("geometry: seed %3llu %-14s invalid: non-manifold edges %d, vertices %d, degenerate %d, "
+                  "duplicate %d, filled crossing the occluder %d\n",
+                  static_cast<unsigned long long>(seed), std::string(synth::scenario_name(scenario)).c_str(),
+                  v.non_manifold_edges, v.non_manifold_vertices, v.degenerate_faces, v.duplicate_faces,
+                  v.filled_faces_crossing_occluder);
+    }
   }
   std::printf("geometry: %d of 200 random seeds gave an invalid mesh\n", invalid);
   EXPECT_EQ(invalid, 0);
