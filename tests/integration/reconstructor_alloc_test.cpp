@@ -17,6 +17,7 @@
 #include "core/reconstructor.h"
 #include "tests/support/alloc_counter.h"
 #include "tests/support/synth_recordings.h"
+#include "tests/support/emulation.h"
 
 namespace boothscan::test {
 namespace {
@@ -53,8 +54,9 @@ TEST(ReconstructorAllocations, AWarmRunAllocatesNothingInCoreAndTheSameInLibrari
   // thread makes the library count deterministic (restored on exit).
   struct Threads {
     int before = cv::getNumThreads();
-    Threads() { cv::setNumThreads(1); }
-    ~Threads() { cv::setNumThreads(before); }
+    // Under emulation OpenCV already runs on the calling thread, and must stay there.
+    Threads() { if (!boothscan::test::under_emulation()) cv::setNumThreads(1); }
+    ~Threads() { if (!boothscan::test::under_emulation()) cv::setNumThreads(before); }
   } single_thread;
   const Recording& rec = recording({synth::ScenarioId::ArmAcross, false});
   ASSERT_FALSE(rec.colors.empty());

@@ -16,6 +16,7 @@
 #include "core/depth_filter.h"
 #include "core/segment.h"
 #include "tests/support/alloc_counter.h"
+#include "tests/support/emulation.h"
 
 // Heap allocations are counted by tests/support/alloc_counter (linked into
 // every test binary), so a warm run can be shown to allocate nothing.
@@ -322,8 +323,9 @@ TEST(ImageStages, WarmRunsAllocateNothingAndPrintTimesAt640x480) {
   // one thread makes the count deterministic (restored on exit).
   struct Threads {
     int before = cv::getNumThreads();
-    Threads() { cv::setNumThreads(1); }
-    ~Threads() { cv::setNumThreads(before); }
+    // Under emulation OpenCV already runs on the calling thread, and must stay there.
+    Threads() { if (!boothscan::test::under_emulation()) cv::setNumThreads(1); }
+    ~Threads() { if (!boothscan::test::under_emulation()) cv::setNumThreads(before); }
   } single_thread;
   const int w = 640, h = 480;
   const Limits lim = limits(w, h);
