@@ -50,14 +50,7 @@ WarmRun traced_run(core::Reconstructor& reconstructor, const core::CaptureView& 
 
 TEST(ReconstructorAllocations, AWarmRunAllocatesNothingInCoreAndTheSameInLibrariesEachTime) {
   if (!kAllocationCounting) GTEST_SKIP() << "the sanitizer owns malloc: allocations are not counted";
-  // OpenCV's thread pool allocates per job a varying amount under load; one
-  // thread makes the library count deterministic (restored on exit).
-  struct Threads {
-    int before = cv::getNumThreads();
-    // Under emulation OpenCV already runs on the calling thread, and must stay there.
-    Threads() { if (!boothscan::test::under_emulation()) cv::setNumThreads(1); }
-    ~Threads() { if (!boothscan::test::under_emulation()) cv::setNumThreads(before); }
-  } single_thread;
+  const boothscan::test::OneOpenCvThread single_thread;  // a deterministic allocation count
   const Recording& rec = recording({synth::ScenarioId::ArmAcross, false});
   ASSERT_FALSE(rec.colors.empty());
   const core::CaptureView capture = rec.capture();

@@ -10,6 +10,14 @@ bool under_emulation() {
   return w != nullptr && *w != '\0';
 }
 
+OneOpenCvThread::OneOpenCvThread() : before_(cv::getNumThreads()) {
+  if (!under_emulation()) cv::setNumThreads(1);
+}
+
+OneOpenCvThread::~OneOpenCvThread() {
+  if (!under_emulation()) cv::setNumThreads(before_);
+}
+
 namespace {
 // Before main(): no test may have touched OpenCV's thread pool yet.
 [[maybe_unused]] const bool kOpenCvOnCallingThread = [] {

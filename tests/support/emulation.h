@@ -20,4 +20,19 @@ bool under_emulation();
 inline constexpr const char* kStartsAProgram =
     "starts a program: under qemu-user a fork()ed child never runs what it exec()s (see tests/support/emulation.h)";
 
+// For a test that needs OpenCV on one thread (its pool allocates a varying
+// amount per job under load): one thread from construction, the previous
+// count restored on destruction. Under emulation OpenCV already runs on the
+// calling thread and is left there (restoring a count re-enables TBB).
+class OneOpenCvThread {
+ public:
+  OneOpenCvThread();
+  ~OneOpenCvThread();
+  OneOpenCvThread(const OneOpenCvThread&) = delete;
+  OneOpenCvThread& operator=(const OneOpenCvThread&) = delete;
+
+ private:
+  int before_;
+};
+
 }  // namespace boothscan::test

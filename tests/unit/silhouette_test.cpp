@@ -319,14 +319,7 @@ TEST(SampleFilter, KeepsOnlySamplesInsideAndAwayFromConstraints) {
 // internally (morphology's filter engine, connected components' label
 // table, findContours' chains) the count is printed and bounded.
 TEST(ImageStages, WarmRunsAllocateNothingAndPrintTimesAt640x480) {
-  // OpenCV's thread pool allocates per job a varying amount under load;
-  // one thread makes the count deterministic (restored on exit).
-  struct Threads {
-    int before = cv::getNumThreads();
-    // Under emulation OpenCV already runs on the calling thread, and must stay there.
-    Threads() { if (!boothscan::test::under_emulation()) cv::setNumThreads(1); }
-    ~Threads() { if (!boothscan::test::under_emulation()) cv::setNumThreads(before); }
-  } single_thread;
+  const boothscan::test::OneOpenCvThread single_thread;  // a deterministic allocation count
   const int w = 640, h = 480;
   const Limits lim = limits(w, h);
   const Intrinsics k{525, 525, 319.5, 239.5, w, h};
