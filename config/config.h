@@ -147,6 +147,12 @@ struct TriggerConfig {
 struct RingConfig {
   int frames = 60;           // frame pairs kept in the ring, 1..600
   int capture_frames = 30;   // frame pairs handed to one reconstruction, 1..frames and <= core.limits.max_frames
+  // Age of the newest frame pair when the ring is frozen, ms: above
+  // warn_age_ms the scan is written with a warning (a stream held up), above
+  // max_age_ms the capture fails (it cannot show the moment of the trigger).
+  // 1..60000, warn_age_ms < max_age_ms.
+  int warn_age_ms = 400;
+  int max_age_ms = 1000;
   friend bool operator==(const RingConfig&, const RingConfig&) = default;
 };
 

@@ -52,12 +52,6 @@ constexpr Log kHook{"hook"};
 constexpr std::int64_t kTickUs = 100'000;        // housekeeping: countdown, stalls, reopen, LED, hooks
 constexpr std::int64_t kCalibrateTimeoutUs = 10'000'000;
 constexpr std::int64_t kAbandonAfterCancelUs = 5'000'000;  // a cancelled run() that does not return
-// A capture whose newest frame pair is older than this when it is frozen
-// cannot show the moment of the trigger (a stream stopped or fell behind).
-constexpr std::int64_t kStaleCaptureUs = 1'000'000;
-// Older than this it is written, with a warning: a stream may be held up
-// (late frames not yet arrived, a stall not yet timed out).
-constexpr std::int64_t kLaggingCaptureUs = 400'000;
 
 std::string errno_text(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
 
@@ -891,10 +885,16 @@ void Daemon::Impl::freeze_and_submit() {
   std::vector<std::string> warnings;
   if (depth_faults) warnings.push_back("depth (" + std::string(cameras.depth->name()) + "): " + depth_health.describe(depth_faults));
   if (color_faults) warnings.push_back("colour (" + std::string(cameras.color->name()) + "): " + color_health.describe(color_faults));
-  if (now - newest_us > kLaggingCaptureUs)
+  // A newest pair older than ring.max_age_ms cannot show the moment of the
+  // trigger (a stream stopped or fell behind); one older than warn_age_ms is
+  // written with a warning (late frames not yet arrived, a stall not yet
+  // timed out).
+  const std::int64_t warn_age_us = std::int64_t{config.ring.warn_age_ms} * 1000;
+  const std::int64_t max_age_us = std::int64_t{config.ring.max_age_ms} * 1000;
+  if (now - newest_us > warn_age_us)
     warnings.push_back("the newest frame pair is " + std::to_string((now - newest_us) / 1000) +
                        " ms old at the capture (a stream held up or stopped)");
-  if (broken || now - newest_us > kStaleCaptureUs) {
+  if (broken || now - newest_us > max_age_us) {
     ring->release_capture();
     std::string why = "the capture overlapped a camera fault: ";
     for (std::size_t i = 0; i < warnings.size(); ++i) why += (i ? "; " : "") + warnings[i];

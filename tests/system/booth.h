@@ -98,6 +98,14 @@ class Booth {
         {"control.mode", "0o600"},
         {"daemon.reopen_interval_ms", "500"},
     };
+#if defined(__SANITIZE_THREAD__)
+    // ThreadSanitizer slows the replay and the daemon's threads several
+    // times over, so the newest frame pair at a freeze is often older than
+    // the production limits (400 ms / 1 s) with no camera fault at all; the
+    // faults themselves are still reported by the stall and loss checks.
+    keys["ring.warn_age_ms"] = "5000";
+    keys["ring.max_age_ms"] = "10000";
+#endif
     for (auto& [k, v] : extra) keys[k] = v;
     // A test may move the scans elsewhere (e.g. onto a tiny filesystem).
     const std::string& scans = keys["storage.scans_dir"];

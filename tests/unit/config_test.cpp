@@ -203,6 +203,10 @@ TEST(ConfigErrors, InconsistentKeysNameTheKeyWhereItWasSet) {
             "t.toml:3:1: ring.capture_frames: 20 exceeds ring.frames (10)");
   // A key left at its default is named without a line.
   EXPECT_EQ(error_of("[ring]\nframes = 10\n"), "t.toml: ring.capture_frames: 30 exceeds ring.frames (10)");
+  EXPECT_EQ(error_of("[ring]\nmax_age_ms = 300\n"),
+            "t.toml:2:1: ring.max_age_ms: 300 must be more than ring.warn_age_ms (400)");
+  EXPECT_EQ(error_of("[ring]\nwarn_age_ms = 2000\n"),
+            "t.toml:2:1: ring.warn_age_ms: 2000 must be less than ring.max_age_ms (1000)");
   EXPECT_EQ(error_of("[camera.depth]\nbackend = \"replay\"\n").rfind("t.toml: camera.color.backend: \"v4l2\"", 0), 0u);
   EXPECT_EQ(error_of("[camera.depth]\nbackend = \"replay\"\n[camera.color]\nbackend = \"replay\"\n"),
             "t.toml: replay.recording: required (a recording directory) when the cameras use backend \"replay\"");
@@ -334,7 +338,7 @@ TEST(ConfigOverride, InvalidOverrideIsRejectedAndChangesNothing) {
   bad = apply_override(config, "ring.frams=20");
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().message.rfind("override 'ring.frams=20': ring.frams: unknown key (allowed in [ring]: "
-                                      "frames, capture_frames)", 0), 0u) << bad.error().message;
+                                      "frames, capture_frames, warn_age_ms, max_age_ms)", 0), 0u) << bad.error().message;
   bad = apply_override(config, "ring.frames=lots");
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().message.rfind("override 'ring.frames=lots': ring.frames: 'lots' is not a TOML value", 0), 0u)
