@@ -1,11 +1,14 @@
 // boothscan reconstruct: the core pipeline, offline, on a recording directory.
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <string>
 #include <system_error>
 #include <vector>
+
+#include <opencv2/core/utility.hpp>
 
 #include "core/atomic_file.h"
 #include "core/metrics.h"
@@ -23,7 +26,7 @@ namespace fs = std::filesystem;
 
 void usage(std::FILE* out) {
   std::fprintf(out,
-               "usage: boothscan reconstruct RECORDING -o OUTDIR [--evaluate TRUTHDIR] [--no-fill]\n"
+               "usage: boothscan reconstruct RECORDING -o OUTDIR [--evaluate TRUTHDIR] [--no-fill] [--threads N]\n"
                "\n"
                "Models the capture frame of RECORDING (a recording directory: recording.json,\n"
                "depth/, color/) and writes OUTDIR/model.obj, model.mtl, texture_0.png and\n"
@@ -35,6 +38,9 @@ void usage(std::FILE* out) {
                "                       directory that `boothscan synth` writes), geometry and\n"
                "                       texture (onset per occluder, recovered and visible colour)\n"
                "  --no-fill            leave the holes behind occluders open (for measurement)\n"
+               "  --threads N          worker threads of the OpenCV stages (tracking, image\n"
+               "                       filters); 0 = all on the calling thread\n"
+               "                       (default: OpenCV's choice, about one per core)\n"
                "\n"
                "exit codes: 0 ok, 1 failure (message on stderr), 2 bad command line\n");
 }
@@ -94,6 +100,18 @@ int run_reconstruct(std::span<char*> args) {
       truth_dir = v;
     } else if (arg == "--no-fill") {
       params.fill_holes = false;
+    } else if (arg == "--threads") {
+      const char* v = value("--threads");
+      if (!v) return kExitUsage;
+      char* end = nullptr;
+      const long n = std::strtol(v, &end, 10);
+      if (end == v || *end != '\0' || n < 0 || n > 256) {
+        std::fprintf(stderr, "boothscan reconstruct: --threads needs a number 0..256 (got '%s')\n", v);
+        return kExitUsage;
+      }
+      // Process-wide, before the Reconstructor exists. 0 also keeps OpenCV's
+      // thread pool from starting, which is what qemu-user needs (tools/insn_count.sh).
+      cv::setNumThreads(static_cast<int>(n));
     } else if (!arg.empty() && arg[0] == '-') {
       std::fprintf(stderr, "boothscan reconstruct: unknown option %s\n", arg.c_str());
       usage(stderr);

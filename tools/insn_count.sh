@@ -4,7 +4,9 @@
 # and, with the same plugin and method, for the host's x86-64 build. QEMU's
 # time says nothing about a Raspberry Pi, so only counts are printed.
 #   1. boothscan synth -o REC (host build; the same bytes on every machine)
-#   2. boothscan reconstruct REC -o OUT under qemu-aarch64 and qemu-x86_64
+#   2. boothscan reconstruct REC -o OUT --threads 0 under qemu-aarch64 and
+#      qemu-x86_64 (OpenCV on the calling thread: its thread pool hangs under
+#      qemu-user, and one thread makes the two counts comparable)
 #   3. the start-up alone (boothscan reconstruct --help), to subtract
 #   4. the two scans' model.obj and scan.json counts compared (arm64 = x86-64)
 # Usage: tools/insn_count.sh HOST_BUILD ARM64_BUILD
@@ -34,10 +36,10 @@ arm=(qemu-aarch64 -L /usr/aarch64-linux-gnu "$arm_build/bin/boothscan")
 x86=(qemu-x86_64 "$host_build/bin/boothscan")
 
 start=$(date +%s.%N)
-arm_total=$(count "$tmp/arm.log" "${arm[@]}" reconstruct "$tmp/rec" -o "$tmp/out-arm64")
+arm_total=$(count "$tmp/arm.log" "${arm[@]}" reconstruct "$tmp/rec" -o "$tmp/out-arm64" --threads 0)
 arm_s=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN{print b - a}')
 arm_base=$(count "$tmp/arm-help.log" "${arm[@]}" reconstruct --help)
-x86_total=$(count "$tmp/x86.log" "${x86[@]}" reconstruct "$tmp/rec" -o "$tmp/out-x86")
+x86_total=$(count "$tmp/x86.log" "${x86[@]}" reconstruct "$tmp/rec" -o "$tmp/out-x86" --threads 0)
 x86_base=$(count "$tmp/x86-help.log" "${x86[@]}" reconstruct --help)
 
 printf 'insn: boothscan reconstruct of the demo recording (synth defaults: arm-across, 30 frames 640x480)\n'

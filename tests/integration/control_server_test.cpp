@@ -828,7 +828,7 @@ CliResult run_cli(Harness& h, const std::vector<std::string>& args, const std::v
 class ControlCli : public ::testing::Test {
  protected:
   void SetUp() override {
-  if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
+    if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
     if (!std::filesystem::exists(cli_path())) GTEST_SKIP() << cli_path() << " not built (make)";
     ASSERT_TRUE(h.server);
   }
