@@ -1,8 +1,8 @@
 // tests/system/camera_fault_test.cpp — the real boothscand with a camera
 // fault injected into one replayed stream ([replay.fault], hal/fault_camera.h)
-// while a capture is under way: the trigger is accepted, its one-second
-// countdown runs, and the test then creates the fault's start_file, so the
-// fault strikes after the capture began and before its frames are frozen.
+// while a capture is under way: the trigger is accepted, and during its
+// countdown the test creates the fault's start_file, so the fault strikes
+// after the capture began and before its frames are frozen.
 // Each fault must be reported (log line naming the camera, status
 // camera_faults), the capture must either fail with its failed-scan record
 // saying why or be written with capture_warnings in scan.json, and the booth
@@ -36,12 +36,14 @@ class FaultBooth {
   }
   Booth& b() { return *booth_; }
 
-  // Trigger, strike the fault during the countdown, wait for the scan's end.
-  Outcome capture_through_fault() {
+  // Trigger, strike the fault `strike_after` into the countdown, wait for the
+  // scan's end.
+  Outcome capture_through_fault(std::chrono::milliseconds strike_after = std::chrono::milliseconds(0)) {
     Outcome out;
     const json accepted = b().request(R"({"cmd":"capture"})");
     EXPECT_TRUE(accepted.value("accepted", false)) << accepted.dump() << "\nlog:\n" << b().log();
     out.id = accepted.value("scan", "");
+    std::this_thread::sleep_for(strike_after);
     std::ofstream(start_dir_ / "go").put('1');
     const auto end = Clock::now() + std::chrono::seconds(20);
     bool settled = false;
@@ -173,13 +175,13 @@ TEST(CameraFault, LateDepthFramesAreReportedAndTheScanCarriesAWarning) {
 }
 
 TEST(CameraFault, TruncatedColourFramesAreBadFramesNeverImagesAndTheScanCarriesAWarning) {
-  // The fault strikes 1.5 s into a 2 s countdown: its frames are among the
-  // capture's (ring.capture_frames = 10, a third of a second).
+  // The fault strikes 1.6 s into a 2 s countdown: its frames are among the
+  // capture's (ring.capture_frames = 10, a third of a second). Placed by time,
+  // not by a frame count, as a slow build (TSan) replays below 30 fps.
   FaultBooth f("truncate", "color",
-               {{"replay.fault.frames", "10"}, {"replay.fault.keep_percent", "60"}, {"replay.fault.after_frames", "45"},
-                {"trigger.countdown_s", "2"}});
+               {{"replay.fault.frames", "10"}, {"replay.fault.keep_percent", "60"}, {"trigger.countdown_s", "2"}});
   ASSERT_NO_FATAL_FAILURE(f.b().start_ready());
-  const Outcome o = f.capture_through_fault();
+  const Outcome o = f.capture_through_fault(std::chrono::milliseconds(1600));
   expect_written_warning(o, "colour", "bad frame(s)", f.b());
   expect_status_named(o, "colour", "bad frame");
   expect_fault_logged(f.b(), "colour", "bad frame");
@@ -189,10 +191,9 @@ TEST(CameraFault, TruncatedColourFramesAreBadFramesNeverImagesAndTheScanCarriesA
 }
 
 TEST(CameraFault, OutOfOrderDepthTimestampsAreDroppedReportedAndTheScanCarriesAWarning) {
-  FaultBooth f("reorder", "depth",
-               {{"replay.fault.frames", "10"}, {"replay.fault.after_frames", "45"}, {"trigger.countdown_s", "2"}});
+  FaultBooth f("reorder", "depth", {{"replay.fault.frames", "10"}, {"trigger.countdown_s", "2"}});
   ASSERT_NO_FATAL_FAILURE(f.b().start_ready());
-  const Outcome o = f.capture_through_fault();
+  const Outcome o = f.capture_through_fault(std::chrono::milliseconds(1600));
   expect_written_warning(o, "depth", "out-of-order", f.b());
   expect_status_named(o, "depth", "out-of-order");
   expect_fault_logged(f.b(), "depth", "out-of-order");
