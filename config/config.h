@@ -231,6 +231,7 @@ struct DaemonConfig {
   int shutdown_grace_ms = 10000;      // time a scan in progress gets to finish on TERM, 0..600000
   int reopen_interval_ms = 3000;      // degraded: retry a lost camera this often, 100..600000
   bool watchdog = true;               // send WATCHDOG=1 when systemd asks for it
+  int reconstruct_threads = -1;       // threads of a reconstruction's image stages, -1 = one per core, 0..64
   friend bool operator==(const DaemonConfig&, const DaemonConfig&) = default;
 };
 

@@ -445,6 +445,7 @@ std::vector<Field> build_fields() {
   f.push_back(int_field("daemon.shutdown_grace_ms", AT(daemon.shutdown_grace_ms), 0, 600'000));
   f.push_back(int_field("daemon.reopen_interval_ms", AT(daemon.reopen_interval_ms), 100, 600'000));
   f.push_back(bool_field("daemon.watchdog", AT(daemon.watchdog)));
+  f.push_back(int_field("daemon.reconstruct_threads", AT(daemon.reconstruct_threads), -1, 64));
   return f;
 }
 

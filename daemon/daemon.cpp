@@ -16,6 +16,7 @@
 
 #include "config/load.h"
 #include "config/print.h"
+#include "core/parallel.h"
 #include "core/recording.h"
 #include "daemon/background.h"
 #include "daemon/camera_setup.h"
@@ -354,6 +355,7 @@ core::Result<void> Daemon::Impl::bring_up() {
     kCalibrate.info("background loaded from %s", bg_file.c_str());
 
   // worker
+  core::set_worker_threads(config.daemon.reconstruct_threads);
   auto w = Worker::start(config.core.limits, reconstruct_params(config), setup, config.ring.capture_frames, *storage);
   if (!w) return std::unexpected(w.error());
   worker = std::move(*w);
@@ -987,6 +989,8 @@ void Daemon::Impl::reload() {
       n.trigger.debounce_ms != config.trigger.debounce_ms)
     need_restart.push_back("trigger lines");
   if (n.daemon.watchdog != config.daemon.watchdog) need_restart.push_back("daemon.watchdog");
+  if (n.daemon.reconstruct_threads != config.daemon.reconstruct_threads)
+    need_restart.push_back("daemon.reconstruct_threads");
 
   // What applies at once.
   if (n.core != config.core) new_params = reconstruct_params(n);

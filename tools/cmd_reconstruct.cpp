@@ -8,10 +8,9 @@
 #include <system_error>
 #include <vector>
 
-#include <opencv2/core/utility.hpp>
-
 #include "core/atomic_file.h"
 #include "core/metrics.h"
+#include "core/parallel.h"
 #include "core/reconstructor.h"
 #include "core/recording.h"
 #include "core/scan_json.h"
@@ -111,7 +110,7 @@ int run_reconstruct(std::span<char*> args) {
       }
       // Process-wide, before the Reconstructor exists. 0 also keeps OpenCV's
       // thread pool from starting, which is what qemu-user needs (tools/insn_count.sh).
-      cv::setNumThreads(static_cast<int>(n));
+      core::set_worker_threads(static_cast<int>(n));
     } else if (!arg.empty() && arg[0] == '-') {
       std::fprintf(stderr, "boothscan reconstruct: unknown option %s\n", arg.c_str());
       usage(stderr);

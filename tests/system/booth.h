@@ -105,6 +105,12 @@ class Booth {
     // faults themselves are still reported by the stall and loss checks.
     keys["ring.warn_age_ms"] = "5000";
     keys["ring.max_age_ms"] = "10000";
+    // OpenCV's parallel loops run on TBB's pool; libtbb and libopencv are not
+    // instrumented, so TSan cannot see their synchronisation and reports
+    // OpenCV's own buffers handed between its workers as races. With the
+    // reconstruction on the worker thread alone, every thread TSan watches
+    // is one of ours.
+    keys["daemon.reconstruct_threads"] = "0";
 #endif
     for (auto& [k, v] : extra) keys[k] = v;
     // A test may move the scans elsewhere (e.g. onto a tiny filesystem).
@@ -346,7 +352,7 @@ inline json capture_wait(Booth& b) {
   const auto end = Clock::now() + kScanTimeout;
   for (;;) {
     json r = b.request(R"({"cmd":"capture","wait":true})", kScanTimeout);
-    if (r.value("error", "") != "not_ready" || Clock::now() > end) return r;
+    if (!r.is_object() || r.value("error", "") != "not_ready" || Clock::now() > end) return r;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
 }
