@@ -53,6 +53,10 @@ struct HoleFillParams {
   double density_alpha = 1.41421356;  // Liepa's alpha: split when alpha*|c-v| exceeds the scales
   int relax_passes = 8;            // maximum sweeps of edge swapping after each split round
   int fairing_order = 2;           // 0 = no fairing, 1 = membrane (Laplacian), 2 = thin plate (bi-Laplacian)
+  // After smoothing, a filled vertex nearer than the depth the camera saw at
+  // its pixel plus this is moved back along its ray to there (the
+  // Reconstructor does it: it holds the depth). 0 = off.
+  double min_behind_seen_mm = 10.0;
 };
 
 struct HoleFillStats {

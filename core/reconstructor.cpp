@@ -128,6 +128,7 @@ struct Reconstructor::Impl {
   Result<ScanModel> run(const CaptureView& capture);
   Result<void> mesh_from_depth(const CaptureView& capture);
   void fill_holes(const Intrinsics& k);
+  int keep_filled_behind_seen_surface(const Intrinsics& k);
   Result<void> recover_texture(const CaptureView& capture);
   void report_regions(const TrackStats& track, const TextureStats& texture);
   MeshTexturing texturing() const { return texturer.texturing(); }
@@ -328,9 +329,38 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   t = Clock::now();
   if (params.smooth.iterations > 0)
     if (auto r = smoother.run(mesh, params.smooth); !r) return std::unexpected(r.error());
+  if (params.fill_holes) stats.filled_vertices_pushed_back = keep_filled_behind_seen_surface(k);
   mesh.update_normals();
   stats.timings[Stage::Smooth] = ms_since(t);
   return {};
+}
+
+// The surface a hole stands for is hidden: it lies behind whatever the
+// camera saw along the same rays (the occluder). Fairing over a narrow
+// occluder, and smoothing after it, can bulge a patch forward through the
+// occluder (measured: 2-5 filled faces on both-arms and a few random seeds),
+// so such vertices go back along their ray to the seen depth plus a margin
+// that covers the sensor noise. The projection, and so the UVs, stay.
+int Reconstructor::Impl::keep_filled_behind_seen_surface(const Intrinsics& k) {
+  const double margin_m = params.fill.min_behind_seen_mm * 1e-3;
+  if (!(margin_m > 0)) return 0;
+  const DepthView seen = masked.view();
+  int moved = 0;
+  for (auto v : mesh.vertices()) {
+    if (mesh.status(v).deleted() || mesh.data(v).kind != VertexKind::Filled) continue;
+    const Mesh::Point p = mesh.point(v);
+    if (!(p[2] > 0)) continue;
+    const int u = static_cast<int>(std::lround(k.fx * p[0] / p[2] + k.cx));
+    const int w = static_cast<int>(std::lround(k.fy * p[1] / p[2] + k.cy));
+    if (u < 0 || w < 0 || u >= seen.width || w >= seen.height) continue;
+    const std::uint16_t d_mm = seen.at(u, w);
+    if (d_mm == 0) continue;
+    const double z_min = d_mm * 1e-3 + margin_m;
+    if (p[2] >= z_min) continue;
+    mesh.set_point(v, p * (z_min / p[2]));
+    ++moved;
+  }
+  return moved;
 }
 
 void Reconstructor::Impl::fill_holes(const Intrinsics& k) {

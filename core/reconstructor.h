@@ -122,6 +122,7 @@ struct ReconstructStats {
   int holes_too_long = 0;     // loops over core.limits.max_loop_vertices, left open (reported)
   int occluders = 0;
   int repair_triangles = 0;
+  int filled_vertices_pushed_back = 0;  // filled vertices moved behind the seen surface (HoleFillParams)
   int vertices_split = 0;        // non-manifold vertices given one copy per extra fan (core/vertex_split.h)
   int vertices_left_nonmanifold = 0;  // ... that could not be split (no reserved room)
   int vertices = 0;           // of the final mesh
