@@ -109,6 +109,10 @@ struct Intrinsics {
   // True when focal lengths are finite and positive, the centre finite and
   // the size positive.
   bool valid() const noexcept;
+  // The pixel {column, row} nearest to where the camera-frame point (x, y, z)
+  // projects (pinhole, no distortion; any length unit). Precondition: z > 0.
+  // Not checked against width x height.
+  std::array<int, 2> nearest_pixel(double x, double y, double z) const noexcept;
   friend bool operator==(const Intrinsics&, const Intrinsics&) = default;
 };
 

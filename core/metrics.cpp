@@ -17,8 +17,9 @@ struct Projector {
   // Pixel (rounded) of a camera-frame point, or false when behind the camera.
   bool pixel(const Vec3& p, int& u, int& v) const noexcept {
     if (!(p[2] > 1e-6)) return false;
-    u = static_cast<int>(std::lround(p[0] * k.fx / p[2] + k.cx));
-    v = static_cast<int>(std::lround(p[1] * k.fy / p[2] + k.cy));
+    const auto px = k.nearest_pixel(p[0], p[1], p[2]);
+    u = px[0];
+    v = px[1];
     return u >= 0 && v >= 0 && u < k.width && v < k.height;
   }
   Vec3 lift(int u, int v, std::uint16_t depth_mm) const noexcept {

@@ -350,10 +350,18 @@ int Reconstructor::Impl::keep_filled_behind_seen_surface(const Intrinsics& k) {
     if (mesh.status(v).deleted() || mesh.data(v).kind != VertexKind::Filled) continue;
     const Mesh::Point p = mesh.point(v);
     if (!(p[2] > 0)) continue;
-    const int u = static_cast<int>(std::lround(k.fx * p[0] / p[2] + k.cx));
-    const int w = static_cast<int>(std::lround(k.fy * p[1] / p[2] + k.cy));
+    const auto [u, w] = k.nearest_pixel(p[0], p[1], p[2]);
     if (u < 0 || w < 0 || u >= seen.width || w >= seen.height) continue;
-    const std::uint16_t d_mm = seen.at(u, w);
+    // A pixel the filter emptied (an edge, a flying pixel) still saw
+    // something: the nearest of its neighbours stands in for it.
+    std::uint16_t d_mm = seen.at(u, w);
+    for (int dy = -1; d_mm == 0 && dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int x = u + dx, y = w + dy;
+        if (x < 0 || y < 0 || x >= seen.width || y >= seen.height) continue;
+        const std::uint16_t n_mm = seen.at(x, y);
+        if (n_mm != 0 && (d_mm == 0 || n_mm < d_mm)) d_mm = n_mm;
+      }
     if (d_mm == 0) continue;
     const double z_min = d_mm * 1e-3 + margin_m;
     if (p[2] >= z_min) continue;

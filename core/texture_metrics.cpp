@@ -135,8 +135,7 @@ int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& tru
     for (auto vh : mesh.fv_range(fh)) c += mesh.point(vh);
     c /= 3.0;
     if (!(c[2] > 1e-6)) continue;
-    const int x = static_cast<int>(std::lround(k.fx * c[0] / c[2] + k.cx));
-    const int y = static_cast<int>(std::lround(k.fy * c[1] / c[2] + k.cy));
+    const auto [x, y] = k.nearest_pixel(c[0], c[1], c[2]);
     if (x < 0 || y < 0 || x >= truth.labels.width || y >= truth.labels.height) continue;
     const std::uint8_t label = truth.labels.at(x, y);
     if (label >= 64) continue;

@@ -120,5 +120,65 @@ TEST(ReconstructorInput, SynthPersonIsModelledWithCameraFacingFaces) {
   EXPECT_GT(facing, total * 9 / 10) << "normals point toward the camera (negative z)";
 }
 
+// A hole stands for surface the camera did not see, so the fill lies behind
+// whatever it saw along the same rays: no filled vertex is nearer than the
+// seen depth plus HoleFillParams::min_behind_seen_mm (fairing and smoothing
+// over a narrow occluder used to bulge patches through it). "Seen" is the
+// nearest raw depth within 2 px, the reach of the filter's 5x5 median, which
+// moves an occluder's edge by that much. Measured: without the push-back 2
+// of both-arms' 81 filled vertices are 2-3 cm in front at 640x480.
+int filled_vertices_in_front(synth::ScenarioId scenario, double min_behind_seen_mm, int& filled) {
+  synth::SynthParams p;
+  p.scenario = scenario;
+  p.frames = 1;
+  auto out = synth::render_sequence(p);
+  EXPECT_TRUE(out) << out.error().message;
+  if (!out) return -1;
+  ReconstructParams params;
+  params.fill.min_behind_seen_mm = min_behind_seen_mm;
+  Reconstructor r(Limits{}, params);
+  CaptureView c;
+  c.depth_intrinsics = c.color_intrinsics = out->intrinsics;
+  c.depth_mm = out->frames.back().depth_mm.view();
+  const ColorView color = out->frames.back().color.view();
+  c.colors = std::span(&color, 1);
+  auto model = r.run(c);
+  EXPECT_TRUE(model) << model.error().message;
+  if (!model) return -1;
+  const double margin_m = HoleFillParams{}.min_behind_seen_mm * 1e-3;
+  const Mesh& mesh = *model->mesh;
+  const DepthView raw = c.depth_mm;
+  int in_front = 0;
+  filled = 0;
+  for (auto v : mesh.vertices()) {
+    if (mesh.status(v).deleted() || mesh.data(v).kind != VertexKind::Filled) continue;
+    ++filled;
+    const auto q = mesh.point(v);
+    const auto [x, y] = c.depth_intrinsics.nearest_pixel(q[0], q[1], q[2]);
+    std::uint16_t seen_mm = 0;
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx) {
+        const int u = x + dx, w = y + dy;
+        if (u < 0 || w < 0 || u >= raw.width || w >= raw.height || raw.at(u, w) == 0) continue;
+        if (seen_mm == 0 || raw.at(u, w) < seen_mm) seen_mm = raw.at(u, w);
+      }
+    if (seen_mm != 0 && q[2] < seen_mm * 1e-3 + margin_m - 1e-9) {
+      ++in_front;
+      ADD_FAILURE() << "filled vertex at pixel (" << x << ", " << y << "): z " << q[2] * 1e3
+                    << " mm, the camera saw " << seen_mm << " mm there";
+    }
+  }
+  return in_front;
+}
+
+TEST(ReconstructorInput, FilledSurfaceStaysBehindWhatTheCameraSaw) {
+  for (const auto scenario : {synth::ScenarioId::ArmAcross, synth::ScenarioId::BothArms}) {
+    int filled = 0;
+    EXPECT_EQ(filled_vertices_in_front(scenario, HoleFillParams{}.min_behind_seen_mm, filled), 0)
+        << "scenario " << static_cast<int>(scenario) << ": of " << filled << " filled vertices";
+    EXPECT_GT(filled, 0) << "scenario " << static_cast<int>(scenario) << ": no hole was filled";
+  }
+}
+
 }  // namespace
 }  // namespace boothscan::core
