@@ -232,4 +232,58 @@ TEST_F(DaemonOnVivid, APressGivesAScanOrAFailedRecordAndUnbindingGoesDegradedAnd
   std::cout << "---- boothscand log\n" << log() << "----\n";
 }
 
+// vivid's "Percentage of Dropped Buffers" at 100 on the depth camera: the
+// kernel driver keeps streaming but returns no buffer, the hal's stall
+// timeout fires, and the daemon must report the fault (status, log), refuse
+// captures saying why, and once buffers flow again recover to a clean ready.
+TEST_F(DaemonOnVivid, ADepthCameraDroppingEveryBufferIsAStallThatRefusesScansUntilItRecovers) {
+  ASSERT_NO_FATAL_FAILURE(start());
+  nlohmann::json s;
+  ASSERT_TRUE(wait_state("ready", 120, &s)) << "not ready; last status " << s.dump() << "\nlog:\n" << log();
+  const std::string node = vm_guest::video_node_named("vivid-000-vid-cap");
+  ASSERT_FALSE(node.empty());
+  struct Restore {
+    std::string node;
+    ~Restore() { vm_guest::set_v4l2_control(node, "Percentage of Dropped Buffers", 0); }
+  } restore{node};
+  ASSERT_EQ(vm_guest::set_v4l2_control(node, "Percentage of Dropped Buffers", 100), "");
+
+  // camera.depth.timeout_ms is 15 s in the guest's config (emulated frame periods are long).
+  bool stalled = false;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!stalled && std::chrono::steady_clock::now() < end) {
+    s = status();
+    stalled = s.is_object() && s["camera_faults"].dump().find("depth: stalled") != std::string::npos;
+    if (!stalled) sleep_ms(500);
+  }
+  ASSERT_TRUE(stalled) << "status never listed the depth stall: " << s.dump() << "\nlog:\n" << log();
+  EXPECT_NE(log().find("camera fault"), std::string::npos) << log();
+  EXPECT_NE(log().find("no frame for"), std::string::npos) << "the hal's reason:\n" << log();
+
+  int rc = 0;
+  const std::string refused = vm_guest::run_command(
+      (vm_guest::bin_dir() / "boothscan").string() + " capture --socket " + socket().string(), 30, &rc);
+  EXPECT_NE(rc, 0) << "a capture during the stall was accepted: " << refused;
+  EXPECT_NE(refused.find("stalled"), std::string::npos) << "the refusal says why: " << refused;
+  EXPECT_TRUE(outcomes().first.empty() && outcomes().second.empty()) << "a refused capture left a scan or record";
+
+  ASSERT_EQ(vm_guest::set_v4l2_control(node, "Percentage of Dropped Buffers", 0), "");
+  bool clean = false;
+  const auto back = std::chrono::steady_clock::now() + std::chrono::seconds(180);
+  while (!clean && std::chrono::steady_clock::now() < back) {
+    s = status();
+    clean = s.is_object() && s["camera_faults"].empty() && s.value("state", "") == "ready";
+    if (!clean) sleep_ms(500);
+  }
+  EXPECT_TRUE(clean) << "not a clean ready after the buffers came back: " << s.dump() << "\nlog:\n" << log();
+  EXPECT_NE(log().find("recovered from a camera fault"), std::string::npos) << log();
+
+  ASSERT_GT(pid_, 0) << "boothscand exited; log:\n" << log();
+  ::kill(pid_, SIGTERM);
+  int wstatus = 0;
+  for (int i = 0; i < 300 && ::waitpid(pid_, &wstatus, WNOHANG) != pid_; ++i) sleep_ms(100);
+  pid_ = -1;
+  EXPECT_TRUE(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0) << "exit after SIGTERM; log:\n" << log();
+}
+
 }  // namespace
