@@ -418,10 +418,13 @@ test-sanitize:
 
 # The daemon's threads: the loop, the worker, the replay cameras' feeders.
 TSAN_UNIT_FILTER := FrameRing*:FramePairing*:ScanStore*:ScanId*:ScanHook*:StoreFaultHook*:*StoreFault*:*StoreLateFault*:ControlProtocol*:ReplayCamera*:CaptureHealth*:Debouncer*
+# The crash-safety test's 100 scans and SIGKILLs take ~4 min under TSan and
+# start no thread the other system tests do not; it runs in the normal build.
+TSAN_SYSTEM_SKIP := CrashSafety.*
 test-tsan:
 	@$(MAKE) --no-print-directory -j$(JOBS) SANITIZE=thread build/tsan/tests/unit_tests build/tsan/tests/system_tests
 	@$(SAN_ENV) build/tsan/tests/unit_tests --gtest_filter='$(TSAN_UNIT_FILTER)' && \
-	  $(SAN_ENV) tests/run_suites.sh build/tsan/tests/system_tests
+	  $(SAN_ENV) GTEST_FILTER='-$(TSAN_SYSTEM_SKIP)' tests/run_suites.sh build/tsan/tests/system_tests
 
 # Debian 12's clang 14 cannot compile libstdc++ 12's <expected>; clang 16 can.
 DEB_ALL += clang-16 libclang-rt-16-dev
