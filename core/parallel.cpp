@@ -7,7 +7,8 @@ namespace boothscan::core {
 void set_worker_threads(int threads) noexcept {
   // OpenCV reads a negative count as "reset to the default"; 0 runs its
   // parallel loops inline, which also keeps its TBB pool from starting (a
-  // pool qemu-user hangs in, and ThreadSanitizer cannot see synchronise).
+  // pool that hangs under qemu-user, and whose synchronisation
+  // ThreadSanitizer cannot see).
   try {
     cv::setNumThreads(threads < 0 ? -1 : threads);
   } catch (...) {

@@ -338,9 +338,10 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
 // The surface a hole stands for is hidden: it lies behind whatever the
 // camera saw along the same rays (the occluder). Fairing over a narrow
 // occluder, and smoothing after it, can bulge a patch forward through the
-// occluder (measured: 2-5 filled faces on both-arms and a few random seeds),
-// so such vertices go back along their ray to the seen depth plus a margin
-// that covers the sensor noise. The projection, and so the UVs, stay.
+// occluder (measured: 2 of both-arms' 81 filled vertices 2-3 cm in front of
+// what the camera saw, at 640x480), so such vertices go back along their ray
+// to the seen depth plus a margin that covers the sensor noise. The
+// projection, and so the UVs, stay.
 int Reconstructor::Impl::keep_filled_behind_seen_surface(const Intrinsics& k) {
   const double margin_m = params.fill.min_behind_seen_mm * 1e-3;
   if (!(margin_m > 0)) return 0;
