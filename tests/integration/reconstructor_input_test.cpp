@@ -94,6 +94,20 @@ TEST(ReconstructorInput, WriteWithoutASuccessfulRunIsRefused) {
   EXPECT_EQ(written.error().code, Errc::InvalidInput);
 }
 
+// The capture of a rendered sequence's last frame (its depth and colour);
+// the caller points capture.colors at `color` once the object is in place.
+struct LastFrame {
+  CaptureView capture;
+  ColorView color;
+};
+LastFrame last_frame_of(const synth::SynthOutput& out) {
+  LastFrame f;
+  f.capture.depth_intrinsics = f.capture.color_intrinsics = out.intrinsics;
+  f.capture.depth_mm = out.frames.back().depth_mm.view();
+  f.color = out.frames.back().color.view();
+  return f;
+}
+
 TEST(ReconstructorInput, SynthPersonIsModelledWithCameraFacingFaces) {
   synth::SynthParams p;
   p.width = 160;
@@ -102,12 +116,9 @@ TEST(ReconstructorInput, SynthPersonIsModelledWithCameraFacingFaces) {
   auto out = synth::render_sequence(p);
   ASSERT_TRUE(out) << out.error().message;
   Reconstructor r(small_limits());
-  CaptureView c;
-  c.depth_intrinsics = c.color_intrinsics = out->intrinsics;
-  c.depth_mm = out->frames.back().depth_mm.view();
-  const ColorView color = out->frames.back().color.view();
-  c.colors = std::span(&color, 1);
-  auto model = r.run(c);
+  LastFrame frame = last_frame_of(*out);
+  frame.capture.colors = std::span(&frame.color, 1);
+  auto model = r.run(frame.capture);
   ASSERT_TRUE(model) << model.error().message;
   EXPECT_GT(model->stats->faces, 50);
   EXPECT_EQ(model->stats->people_found, 1);
@@ -137,11 +148,9 @@ int filled_vertices_in_front(synth::ScenarioId scenario, double min_behind_seen_
   ReconstructParams params;
   params.fill.min_behind_seen_mm = min_behind_seen_mm;
   Reconstructor r(Limits{}, params);
-  CaptureView c;
-  c.depth_intrinsics = c.color_intrinsics = out->intrinsics;
-  c.depth_mm = out->frames.back().depth_mm.view();
-  const ColorView color = out->frames.back().color.view();
-  c.colors = std::span(&color, 1);
+  LastFrame frame = last_frame_of(*out);
+  frame.capture.colors = std::span(&frame.color, 1);
+  const CaptureView& c = frame.capture;
   auto model = r.run(c);
   EXPECT_TRUE(model) << model.error().message;
   if (!model) return -1;

@@ -122,6 +122,16 @@ class DaemonOnVivid : public ::testing::Test {
     }
   }
 
+  // SIGTERM, then the daemon must exit 0 within 30 s.
+  void stop_expecting_exit_zero() {
+    ASSERT_GT(pid_, 0) << "boothscand exited; log:\n" << log();
+    ::kill(pid_, SIGTERM);
+    int wstatus = 0;
+    for (int i = 0; i < 300 && ::waitpid(pid_, &wstatus, WNOHANG) != pid_; ++i) sleep_ms(100);
+    pid_ = -1;
+    EXPECT_TRUE(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0) << "exit after SIGTERM; log:\n" << log();
+  }
+
   fs::path socket() const { return dir_.path() / "control.sock"; }
   std::string log() const { return read_all(dir_.path() / "boothscand.log"); }
 
@@ -223,12 +233,7 @@ TEST_F(DaemonOnVivid, APressGivesAScanOrAFailedRecordAndUnbindingGoesDegradedAnd
   for (auto at = l.find("device lost"); at != std::string::npos; at = l.find("device lost", at + 1)) ++lost;
   EXPECT_LE(lost, 2) << "one loss line per camera:\n" << l;
 
-  ASSERT_GT(pid_, 0) << "boothscand exited; log:\n" << log();
-  ::kill(pid_, SIGTERM);
-  int wstatus = 0;
-  for (int i = 0; i < 300 && ::waitpid(pid_, &wstatus, WNOHANG) != pid_; ++i) sleep_ms(100);
-  pid_ = -1;
-  EXPECT_TRUE(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0) << "exit after SIGTERM; log:\n" << log();
+  ASSERT_NO_FATAL_FAILURE(stop_expecting_exit_zero());
   std::cout << "---- boothscand log\n" << log() << "----\n";
 }
 
@@ -278,12 +283,7 @@ TEST_F(DaemonOnVivid, ADepthCameraDroppingEveryBufferIsAStallThatRefusesScansUnt
   EXPECT_TRUE(clean) << "not a clean ready after the buffers came back: " << s.dump() << "\nlog:\n" << log();
   EXPECT_NE(log().find("recovered from a camera fault"), std::string::npos) << log();
 
-  ASSERT_GT(pid_, 0) << "boothscand exited; log:\n" << log();
-  ::kill(pid_, SIGTERM);
-  int wstatus = 0;
-  for (int i = 0; i < 300 && ::waitpid(pid_, &wstatus, WNOHANG) != pid_; ++i) sleep_ms(100);
-  pid_ = -1;
-  EXPECT_TRUE(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0) << "exit after SIGTERM; log:\n" << log();
+  ASSERT_NO_FATAL_FAILURE(stop_expecting_exit_zero());
 }
 
 }  // namespace
