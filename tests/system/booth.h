@@ -71,6 +71,15 @@ inline std::string read_file(const fs::path& p) {
   return s.str();
 }
 
+// Arguments for `boothscan reconstruct` run by a test: under ThreadSanitizer
+// "--threads 0", for the reason the booth sets daemon.reconstruct_threads = 0
+// (TSan cannot see TBB's synchronisation inside OpenCV); else none.
+#if defined(__SANITIZE_THREAD__)
+inline constexpr const char* kReconstructThreadArgs = " --threads 0";
+#else
+inline constexpr const char* kReconstructThreadArgs = "";
+#endif
+
 class Booth {
  public:
   explicit Booth(Keys extra = Keys{}) : dir_("daemon") {

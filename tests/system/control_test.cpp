@@ -234,7 +234,7 @@ TEST(Trigger, CountdownAndPostFramesKeptRecordingAndHook) {
       << "capture frame with 4 post-trigger frames after it: " << meta.dump();
   // The kept recording re-runs offline.
   const CommandResult re = run_command(cli_bin().string() + " reconstruct " + rec.string() + " -o " +
-                                       (b.dir() / "offline").string());
+                                       (b.dir() / "offline").string() + kReconstructThreadArgs);
   EXPECT_EQ(re.rc, 0) << re.output;
   // The hook ran with {id} substituted and its exit status was logged.
   const auto end = Clock::now() + std::chrono::seconds(10);

@@ -70,6 +70,15 @@ CliRun boothscan(const fs::path& dir, const std::vector<std::string>& args) {
   return r;
 }
 
+// Under ThreadSanitizer OpenCV runs on the calling thread (libtbb and OpenCV
+// are not instrumented: TSan cannot see their synchronisation and reports
+// OpenCV's own buffers handed between TBB workers as races).
+#if defined(__SANITIZE_THREAD__)
+constexpr bool kOpenCvPoolAllowed = false;
+#else
+constexpr bool kOpenCvPoolAllowed = true;
+#endif
+
 class ReconstructCli : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -83,8 +92,10 @@ class ReconstructCli : public ::testing::Test {
 
 TEST_F(ReconstructCli, WritesTheModelAndPrintsTheEvaluation) {
   const fs::path out = dir_ / "scan";
-  const CliRun r = boothscan(dir_.path(), {"reconstruct", rec().string(), "-o", out.string(), "--evaluate",
-                                        (rec() / "truth").string()});
+  std::vector<std::string> args = {"reconstruct", rec().string(), "-o", out.string(), "--evaluate",
+                                   (rec() / "truth").string()};
+  if (!kOpenCvPoolAllowed) args.insert(args.end(), {"--threads", "0"});
+  const CliRun r = boothscan(dir_.path(), args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"model.obj", "model.mtl", "texture_0.png", "scan.json"})
     EXPECT_TRUE(fs::is_regular_file(out / f)) << out / f << " missing";
@@ -95,6 +106,7 @@ TEST_F(ReconstructCli, WritesTheModelAndPrintsTheEvaluation) {
 // OpenCV's thread count (the tracker and image filters) must not change the
 // model: --threads 0 is how the arm64 instruction count runs it.
 TEST_F(ReconstructCli, TheModelDoesNotDependOnOpenCvsThreadCount) {
+  if (!kOpenCvPoolAllowed) GTEST_SKIP() << "OpenCV's thread pool under ThreadSanitizer (see kOpenCvPoolAllowed)";
   const fs::path pool = dir_ / "pool", single = dir_ / "single";
   ASSERT_EQ(boothscan(dir_.path(), {"reconstruct", rec().string(), "-o", pool.string()}).exit_code, 0);
   const CliRun r = boothscan(dir_.path(), {"reconstruct", rec().string(), "-o", single.string(), "--threads", "0"});
