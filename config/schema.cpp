@@ -590,13 +590,14 @@ Result<void> check(const Config& c, const std::function<std::string(std::string_
     return invalid("ring.capture_frames", std::to_string(c.ring.capture_frames) +
                                               " exceeds core.limits.max_frames (" +
                                               std::to_string(c.core.limits.max_frames) + ")");
-  // Named is the key that left its default (the one the file set, with its line).
-  if (c.ring.warn_age_ms >= c.ring.max_age_ms && c.ring.warn_age_ms == RingConfig{}.warn_age_ms)
-    return invalid("ring.max_age_ms", std::to_string(c.ring.max_age_ms) + " must be more than ring.warn_age_ms (" +
-                                          std::to_string(c.ring.warn_age_ms) + ")");
-  if (c.ring.warn_age_ms >= c.ring.max_age_ms)
+  if (c.ring.warn_age_ms >= c.ring.max_age_ms) {
+    // Named is the key that left its default (the one the file set, with its line).
+    if (c.ring.warn_age_ms == RingConfig{}.warn_age_ms)
+      return invalid("ring.max_age_ms", std::to_string(c.ring.max_age_ms) + " must be more than ring.warn_age_ms (" +
+                                            std::to_string(c.ring.warn_age_ms) + ")");
     return invalid("ring.warn_age_ms", std::to_string(c.ring.warn_age_ms) + " must be less than ring.max_age_ms (" +
                                            std::to_string(c.ring.max_age_ms) + ")");
+  }
   if (c.trigger.post_frames >= c.ring.capture_frames)
     return invalid("trigger.post_frames", std::to_string(c.trigger.post_frames) +
                                               " must be less than ring.capture_frames (" +

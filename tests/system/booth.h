@@ -71,14 +71,17 @@ inline std::string read_file(const fs::path& p) {
   return s.str();
 }
 
-// Arguments for `boothscan reconstruct` run by a test: under ThreadSanitizer
-// "--threads 0", for the reason the booth sets daemon.reconstruct_threads = 0
-// (TSan cannot see TBB's synchronisation inside OpenCV); else none.
+// False under ThreadSanitizer: libtbb and OpenCV are not instrumented, so
+// TSan cannot see their synchronisation and reports OpenCV's own buffers
+// handed between TBB workers as races. The programs the tests start then run
+// OpenCV on the calling thread (daemon.reconstruct_threads = 0, --threads 0).
 #if defined(__SANITIZE_THREAD__)
-inline constexpr const char* kReconstructThreadArgs = " --threads 0";
+inline constexpr bool kOpenCvPoolAllowed = false;
 #else
-inline constexpr const char* kReconstructThreadArgs = "";
+inline constexpr bool kOpenCvPoolAllowed = true;
 #endif
+// Arguments for a `boothscan reconstruct` a test runs through a shell.
+inline constexpr const char* kReconstructThreadArgs = kOpenCvPoolAllowed ? "" : " --threads 0";
 
 class Booth {
  public:
@@ -114,13 +117,10 @@ class Booth {
     // faults themselves are still reported by the stall and loss checks.
     keys["ring.warn_age_ms"] = "5000";
     keys["ring.max_age_ms"] = "10000";
-    // OpenCV's parallel loops run on TBB's pool; libtbb and libopencv are not
-    // instrumented, so TSan cannot see their synchronisation and reports
-    // OpenCV's own buffers handed between its workers as races. With the
-    // reconstruction on the worker thread alone, every thread TSan watches
-    // is one of ours.
-    keys["daemon.reconstruct_threads"] = "0";
 #endif
+    // With the reconstruction on the worker thread alone, every thread TSan
+    // watches is one of ours (kOpenCvPoolAllowed).
+    if (!kOpenCvPoolAllowed) keys["daemon.reconstruct_threads"] = "0";
     for (auto& [k, v] : extra) keys[k] = v;
     // A test may move the scans elsewhere (e.g. onto a tiny filesystem).
     const std::string& scans = keys["storage.scans_dir"];

@@ -18,25 +18,16 @@
 #include <vector>
 
 #include "tests/support/temp_dir.h"
+#include "tests/system/booth.h"
 
 extern char** environ;
 
 namespace {
 
 namespace fs = std::filesystem;
-
-fs::path cli_path() {
-  std::error_code ec;
-  const auto self = fs::read_symlink("/proc/self/exe", ec);
-  return self.parent_path().parent_path() / "bin" / "boothscan";
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using boothscan::system_test::cli_bin;
+using boothscan::system_test::kOpenCvPoolAllowed;
+using boothscan::system_test::read_file;
 
 struct CliRun {
   int exit_code = -1;  // -1: killed by a signal
@@ -50,7 +41,7 @@ CliRun boothscan(const fs::path& dir, const std::vector<std::string>& args) {
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  const std::string exe = cli_path();
+  const std::string exe = cli_bin();
   std::vector<char*> argv{const_cast<char*>(exe.c_str())};
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
@@ -65,24 +56,15 @@ CliRun boothscan(const fs::path& dir, const std::vector<std::string>& args) {
   int status = 0;
   ::waitpid(pid, &status, 0);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
+  r.out = read_file(out);
+  r.err = read_file(err);
   return r;
 }
-
-// Under ThreadSanitizer OpenCV runs on the calling thread (libtbb and OpenCV
-// are not instrumented: TSan cannot see their synchronisation and reports
-// OpenCV's own buffers handed between TBB workers as races).
-#if defined(__SANITIZE_THREAD__)
-constexpr bool kOpenCvPoolAllowed = false;
-#else
-constexpr bool kOpenCvPoolAllowed = true;
-#endif
 
 class ReconstructCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(cli_path())) GTEST_SKIP() << cli_path() << " not built (make)";
+    if (!fs::exists(cli_bin())) GTEST_SKIP() << cli_bin() << " not built (make)";
     const CliRun synth = boothscan(dir_.path(), {"synth", "-o", rec().string(), "--size", "160x120", "--frames", "6"});
     ASSERT_EQ(synth.exit_code, 0) << synth.err;
   }
@@ -111,8 +93,8 @@ TEST_F(ReconstructCli, TheModelDoesNotDependOnOpenCvsThreadCount) {
   ASSERT_EQ(boothscan(dir_.path(), {"reconstruct", rec().string(), "-o", pool.string()}).exit_code, 0);
   const CliRun r = boothscan(dir_.path(), {"reconstruct", rec().string(), "-o", single.string(), "--threads", "0"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(slurp(pool / "model.obj"), slurp(single / "model.obj"));
-  EXPECT_EQ(slurp(pool / "texture_0.png"), slurp(single / "texture_0.png"));
+  EXPECT_EQ(read_file(pool / "model.obj"), read_file(single / "model.obj"));
+  EXPECT_EQ(read_file(pool / "texture_0.png"), read_file(single / "texture_0.png"));
 }
 
 TEST_F(ReconstructCli, ABadThreadCountExitsTwoAndNamesTheOption) {
@@ -133,7 +115,7 @@ TEST_F(ReconstructCli, AMissingRecordingExitsOneNamingItAndLeavesTheEarlierOutpu
   const CliRun r = boothscan(dir_.path(), {"reconstruct", missing.string(), "-o", out.string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find(missing.string()), std::string::npos) << r.err;
-  EXPECT_EQ(slurp(out / "model.obj"), "# an earlier scan\n");
+  EXPECT_EQ(read_file(out / "model.obj"), "# an earlier scan\n");
   EXPECT_FALSE(fs::exists(dir_ / "scan.partial"));
 }
 
