@@ -23,17 +23,16 @@ double ms_since(Clock::time_point start) {
 
 std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
-// Depth for a silhouette point: the smoothed, rounded contour may sit a pixel
-// off the mask, so take the nearest masked pixel within a few pixels (ring by
-// ring) — the point belongs to the surface it outlines.
+// Depth at a pixel that may sit just off the mask (a silhouette point: the
+// smoothed, rounded contour; a filled vertex over a pixel the filter
+// emptied): the nearest masked pixel within max_radius_px, ring by ring.
 struct BoundaryDepth {
   float depth_mm = 0.f;
   int x = 0, y = 0;  // the pixel it was read at
 };
 
-BoundaryDepth boundary_depth_mm(DepthView masked, int x, int y) {
-  constexpr int kMaxRadius = 3;
-  for (int r = 0; r <= kMaxRadius; ++r) {
+BoundaryDepth boundary_depth_mm(DepthView masked, int x, int y, int max_radius_px = 3) {
+  for (int r = 0; r <= max_radius_px; ++r) {
     BoundaryDepth best;
     for (int dy = -r; dy <= r; ++dy)
       for (int dx = -r; dx <= r; ++dx) {
@@ -355,15 +354,8 @@ int Reconstructor::Impl::keep_filled_behind_seen_surface(const Intrinsics& k) {
     if (u < 0 || w < 0 || u >= seen.width || w >= seen.height) continue;
     // A pixel the filter emptied (an edge, a flying pixel) still saw
     // something: the nearest of its neighbours stands in for it.
-    std::uint16_t d_mm = seen.at(u, w);
-    for (int dy = -1; d_mm == 0 && dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int x = u + dx, y = w + dy;
-        if (x < 0 || y < 0 || x >= seen.width || y >= seen.height) continue;
-        const std::uint16_t n_mm = seen.at(x, y);
-        if (n_mm != 0 && (d_mm == 0 || n_mm < d_mm)) d_mm = n_mm;
-      }
-    if (d_mm == 0) continue;
+    const float d_mm = boundary_depth_mm(seen, u, w, 1).depth_mm;
+    if (d_mm == 0.f) continue;
     const double z_min = d_mm * 1e-3 + margin_m;
     if (p[2] >= z_min) continue;
     mesh.set_point(v, p * (z_min / p[2]));
