@@ -324,9 +324,8 @@ install: all
 # ---------------------------------------------------------------- arm64 and the Debian package
 # make deps-arm64   adds the arm64 architecture, the cross compiler, qemu-user-static
 #                   and the :arm64 -dev packages (changes the machine: not in `make deps`)
-# make test-arm64   cross-builds the test programs into build/arm64-qemu/ (without
-#                   libcamera: see below) and runs the unit and integration suites
-#                   as arm64 programs under qemu-aarch64-static
+# make test-arm64   cross-builds the test programs into build/arm64/ and runs the
+#                   unit and integration suites as arm64 programs under qemu-aarch64-static
 # make insn-arm64   instruction count of `boothscan reconstruct` on the demo recording (qemu-user)
 #                   under qemu (and of the host binary under callgrind, for comparison)
 # make deb          build/boothscan_$(VERSION)_<arch>.deb (arm64 with CROSS_COMPILE=...)
@@ -340,15 +339,15 @@ DEB_ARM64_TARGET := libopencv-core-dev libopencv-imgproc-dev libopencv-video-dev
   libgtest-dev libgmock-dev libbenchmark-dev libgmp-dev libmpfr-dev libtinyobjloader-dev
 ARM64_PREFIX := aarch64-linux-gnu-
 ARM64_BUILD := build/arm64
-# Programs run under qemu-user are built without libcamera: arm64 libcamera.so
-# links LTTng-UST, whose constructor spins forever under qemu-aarch64-static
-# 7.2 (the main thread at full CPU making no system call, right after its ring
-# buffer clients' set-up, before main()), and would hang every program linking
-# it. The libcamera camera is exercised against vimc in the QEMU guest instead.
-ARM64_QEMU_BUILD := build/arm64-qemu
-ARM64_QEMU_MAKE = $(MAKE) --no-print-directory -j$(ARM64_JOBS) CROSS_COMPILE=$(ARM64_PREFIX) \
-  BUILD=$(ARM64_QEMU_BUILD) HAVE_LIBCAMERA=
-QEMU_ARM64 := qemu-aarch64-static -L /usr/aarch64-linux-gnu
+# The programs run under qemu-user are the arm64 product build itself
+# (build/arm64, libcamera included). qemu finds the arm64 loader and libraries
+# where multiarch installs them (/lib/ld-linux-aarch64.so.1,
+# /usr/lib/aarch64-linux-gnu), so it is started without -L: with
+# -L /usr/aarch64-linux-gnu, qemu-aarch64-static 7.2 hangs a forked child before
+# it can exec, TBB's first parallel job and LTTng-UST's constructor (in
+# libcamera), each spinning without a system call; without -L all three run.
+ARM64_QEMU_MAKE = $(MAKE) --no-print-directory -j$(ARM64_JOBS) CROSS_COMPILE=$(ARM64_PREFIX) BUILD=$(ARM64_BUILD)
+QEMU_ARM64 := qemu-aarch64-static
 ARM64_JOBS ?= 2
 # A suite under emulation that runs longer than this is killed and counted failed.
 ARM64_SUITE_TIMEOUT_S ?= 1800
@@ -359,16 +358,16 @@ deps-arm64:
 # The suites run from the source tree (they read config/ and tests/); each
 # binary is started through qemu so no binfmt_misc registration is needed.
 test-arm64:
-	@$(ARM64_QEMU_MAKE) $(ARM64_QEMU_BUILD)/tests/unit_tests $(ARM64_QEMU_BUILD)/tests/integration_tests \
-	  $(ARM64_QEMU_BUILD)/bin/boothscan $(ARM64_QEMU_BUILD)/bin/boothscand
-	@BOOTHSCAN_BUILD=$(ARM64_QEMU_BUILD) BOOTHSCAN_EXEC_WRAPPER="$(QEMU_ARM64)" \
+	@$(ARM64_QEMU_MAKE) $(ARM64_BUILD)/tests/unit_tests $(ARM64_BUILD)/tests/integration_tests \
+	  $(ARM64_BUILD)/bin/boothscan $(ARM64_BUILD)/bin/boothscand
+	@BOOTHSCAN_BUILD=$(ARM64_BUILD) BOOTHSCAN_EXEC_WRAPPER="$(QEMU_ARM64)" \
 	  BOOTHSCAN_SUITE_TIMEOUT_S=$(ARM64_SUITE_TIMEOUT_S) \
-	  tests/run_suites.sh $(ARM64_QEMU_BUILD)/tests/unit_tests $(ARM64_QEMU_BUILD)/tests/integration_tests
+	  tests/run_suites.sh $(ARM64_BUILD)/tests/unit_tests $(ARM64_BUILD)/tests/integration_tests
 
 insn-arm64:
-	@$(ARM64_QEMU_MAKE) $(ARM64_QEMU_BUILD)/bin/boothscan
+	@$(ARM64_QEMU_MAKE) $(ARM64_BUILD)/bin/boothscan
 	@$(MAKE) --no-print-directory $(BUILD)/bin/boothscan
-	@tools/insn_count.sh $(BUILD) $(ARM64_QEMU_BUILD)
+	@tools/insn_count.sh $(BUILD) $(ARM64_BUILD)
 
 DEB_ARCH := $(if $(CROSS_COMPILE),arm64,$(shell dpkg --print-architecture 2>/dev/null))
 DEB_FILE := build/boothscan_$(VERSION)_$(DEB_ARCH).deb

@@ -2,7 +2,7 @@
 # Runs each GoogleTest binary given, then prints one closing line over all of
 # them: "tests: N passed, N failed, N skipped". Exits non-zero if any failed.
 # BOOTHSCAN_EXEC_WRAPPER, when set, is put before each binary (split on spaces), e.g.
-# "qemu-aarch64-static -L /usr/aarch64-linux-gnu" to run arm64 binaries.
+# "qemu-aarch64-static" to run arm64 binaries.
 # BOOTHSCAN_SUITE_TIMEOUT_S, when set, kills a binary (SIGKILL: a program
 # under qemu-user may not act on SIGTERM) that runs longer, as a failure.
 set -uo pipefail

@@ -5,8 +5,9 @@
 # time says nothing about a Raspberry Pi, so only counts are printed.
 #   1. boothscan synth -o REC (host build; the same bytes on every machine)
 #   2. boothscan reconstruct REC -o OUT --threads 0 under qemu-aarch64 and
-#      qemu-x86_64 (OpenCV on the calling thread: its thread pool hangs under
-#      qemu-user, and one thread makes the two counts comparable)
+#      qemu-x86_64 (OpenCV on the calling thread: worker threads would add
+#      their spinning and scheduling to the count, and one thread makes the
+#      two counts comparable)
 #   3. the start-up alone (boothscan reconstruct --help), to subtract
 #   4. the two scans' model.obj and scan.json counts compared (arm64 = x86-64)
 # Usage: tools/insn_count.sh HOST_BUILD ARM64_BUILD
@@ -32,7 +33,7 @@ count() {  # count LOG QEMU ARGS...: runs under QEMU with the plugin, prints the
   "$q" -plugin "$plugin" "$@" >"$log" 2>&1 || { cat "$log" >&2; return 1; }
   sed -n 's/^insn_count: \([0-9]*\) guest instructions$/\1/p' "$log" | tail -1
 }
-arm=(qemu-aarch64 -L /usr/aarch64-linux-gnu "$arm_build/bin/boothscan")
+arm=(qemu-aarch64 "$arm_build/bin/boothscan")  # no -L: see QEMU_ARM64 in the Makefile
 x86=(qemu-x86_64 "$host_build/bin/boothscan")
 
 start=$(date +%s.%N)

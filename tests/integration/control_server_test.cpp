@@ -31,7 +31,6 @@
 
 #include "tests/support/temp_dir.h"
 #include "tools/commands.h"
-#include "tests/support/emulation.h"
 
 namespace boothscan::daemon {
 namespace {
@@ -717,7 +716,6 @@ TEST(ControlServer, AdoptedListeningSocketServes) {
 }
 
 TEST(ControlServer, PeerOutsideUserAndGroupIsRefused) {
-  if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
   if (::geteuid() != 0) GTEST_SKIP() << "needs root to connect as another user";
   ControlServerParams params;
   params.mode = 0666;  // the filesystem lets anyone in: only the peer check stands
@@ -767,7 +765,7 @@ struct CliResult {
   std::string out, err;
 };
 
-// BOOTHSCAN_EXEC_WRAPPER (e.g. "qemu-aarch64-static -L /usr/aarch64-linux-gnu"
+// BOOTHSCAN_EXEC_WRAPPER (e.g. "qemu-aarch64-static"
 // under make test-arm64): words put before the program, which may be for
 // another architecture than this machine's kernel runs by itself.
 std::vector<std::string> exec_wrapper() {
@@ -828,7 +826,6 @@ CliResult run_cli(Harness& h, const std::vector<std::string>& args, const std::v
 class ControlCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
     if (!std::filesystem::exists(cli_path())) GTEST_SKIP() << cli_path() << " not built (make)";
     ASSERT_TRUE(h.server);
   }

@@ -17,7 +17,7 @@
 #include "core/reconstructor.h"
 #include "tests/support/alloc_counter.h"
 #include "tests/support/synth_recordings.h"
-#include "tests/support/emulation.h"
+#include "tests/support/opencv_threads.h"
 
 namespace boothscan::test {
 namespace {

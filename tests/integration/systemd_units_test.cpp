@@ -7,12 +7,10 @@
 #include <string>
 #include <sys/wait.h>
 
-#include "tests/support/emulation.h"
 
 namespace {
 
 TEST(SystemdUnits, VerifyCleanlyAndExposureIsAtMostThree) {
-  if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
   const char* build = std::getenv("BOOTHSCAN_BUILD");
   const std::string cmd = std::string("tests/system/systemd_units_test.sh ") + (build ? build : "build") + " 2>&1";
   std::FILE* pipe = ::popen(cmd.c_str(), "r");

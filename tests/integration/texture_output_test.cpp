@@ -18,7 +18,6 @@
 #include "tests/support/synth_recordings.h"
 #include "tests/support/temp_dir.h"
 #include "tools/synth/synth.h"
-#include "tests/support/emulation.h"
 
 namespace boothscan::core {
 namespace {
@@ -117,7 +116,6 @@ void expect_loads_in_tinyobjloader(const fs::path& dir, int faces, int materials
 }
 
 TEST(TextureOutput, AssimpAndTinyobjloaderReadTheMultiTextureModel) {
-  if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
   const test::Recording& rec = test::recording({synth::ScenarioId::ArmAcross, false});
   Written w;
   reconstruct_and_write(rec.capture(), w);

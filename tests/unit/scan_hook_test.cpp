@@ -14,7 +14,6 @@
 #include <vector>
 
 #include "tests/support/temp_dir.h"
-#include "tests/support/emulation.h"
 
 namespace boothscan::daemon {
 namespace {
@@ -77,7 +76,6 @@ TEST(ScanHook, RefusesAValueThatWouldReadAsAnOptionAndARelativeProgram) {
 }
 
 TEST(ScanHook, RunsWithoutAShellSoMetacharactersStayLiteral) {
-  if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
   TempDir tmp("hook");
   const fs::path out = tmp / "argv.txt";
   const fs::path canary = tmp / "canary";
@@ -96,7 +94,6 @@ TEST(ScanHook, RunsWithoutAShellSoMetacharactersStayLiteral) {
 }
 
 TEST(ScanHook, ReturnsAtOnceAndReapsTheExitStatusLater) {
-  if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
   TempDir tmp("hook");
   const fs::path gate = tmp / "gate";
   // Exits 3 once the test creates the gate file: spawn_hook cannot have
@@ -119,7 +116,6 @@ TEST(ScanHook, ReturnsAtOnceAndReapsTheExitStatusLater) {
 }
 
 TEST(ScanHook, ReportsAKillingSignal) {
-  if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
   TempDir tmp("hook");
   const fs::path script = write_script(tmp, "kill -9 $$\n");
   auto p = spawn_hook(std::vector<std::string>{script.string()}, "/s", "x");
@@ -131,7 +127,6 @@ TEST(ScanHook, ReportsAKillingSignal) {
 }
 
 TEST(ScanHook, AMissingProgramIsAClearError) {
-  if (boothscan::test::under_emulation()) GTEST_SKIP() << boothscan::test::kStartsAProgram;
   auto p = spawn_hook(std::vector<std::string>{"/nonexistent/upload", "{path}"}, "/s", "x");
   if (p) {
     // glibc's posix_spawn reports exec failure as exit 127 on some paths.

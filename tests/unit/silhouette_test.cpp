@@ -16,7 +16,7 @@
 #include "core/depth_filter.h"
 #include "core/segment.h"
 #include "tests/support/alloc_counter.h"
-#include "tests/support/emulation.h"
+#include "tests/support/opencv_threads.h"
 
 // Heap allocations are counted by tests/support/alloc_counter (linked into
 // every test binary), so a warm run can be shown to allocate nothing.
