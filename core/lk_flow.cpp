@@ -1,0 +1,492 @@
+// core/lk_flow.cpp — see lk_flow.h. Bouguet's pyramidal LK (the scheme of
+// OpenCV's implementation: per level a fixed structure tensor of the previous
+// image's window, Newton steps on the next image, bilinear weights in 14-bit
+// fixed point), written for bit-identical results across architectures.
+#include "core/lk_flow.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace boothscan::core {
+namespace {
+
+constexpr int kWeightBits = 14;           // bilinear weights sum to 2^14
+constexpr int kGreyFracBits = 5;          // interpolated grey levels keep 5 fractional bits
+constexpr double kTensorScale = 1.0 / (1 << 20);  // OpenCV's FLT_SCALE: A and b in these units
+
+int clampi(int v, int lo, int hi) noexcept { return v < lo ? lo : (v > hi ? hi : v); }
+
+// Inclusive rectangle arithmetic (cv::Rect is half-open; inclusive bounds keep
+// the level scaling readable).
+struct Box {
+  int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
+  bool empty() const noexcept { return x1 < x0 || y1 < y0; }
+  Box grown(int g) const noexcept { return {x0 - g, y0 - g, x1 + g, y1 + g}; }
+  Box clipped(int w, int h) const noexcept {
+    return {std::max(x0, 0), std::max(y0, 0), std::min(x1, w - 1), std::min(y1, h - 1)};
+  }
+  Box united(const Box& o) const noexcept {
+    if (empty()) return o;
+    if (o.empty()) return *this;
+    return {std::min(x0, o.x0), std::min(y0, o.y0), std::max(x1, o.x1), std::max(y1, o.y1)};
+  }
+  cv::Rect rect() const noexcept { return empty() ? cv::Rect() : cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1); }
+  static Box of(const cv::Rect& r) noexcept { return {r.x, r.y, r.x + r.width - 1, r.y + r.height - 1}; }
+  bool contains(int ax0, int ay0, int ax1, int ay1) const noexcept {
+    return ax0 >= x0 && ay0 >= y0 && ax1 <= x1 && ay1 <= y1;
+  }
+};
+
+// Level sizes as pyrDown.
+void level_sizes(int w, int h, int levels, int* ws, int* hs) noexcept {
+  ws[0] = w, hs[0] = h;
+  for (int l = 1; l <= levels; ++l) ws[l] = (ws[l - 1] + 1) / 2, hs[l] = (hs[l - 1] + 1) / 2;
+}
+
+// Per level of one roi: where derivatives are kept (a window of any point in
+// the roi fits in them) and where grey levels are (derivatives' support and
+// the next level's downsampling support).
+void roi_boxes(const cv::Rect& roi, int levels, int window_px, const int* ws, const int* hs, Box* grey,
+               Box* der) noexcept {
+  const Box r = Box::of(roi).clipped(ws[0], hs[0]);
+  const int g = window_px / 2 + 2;
+  for (int l = 0; l <= levels; ++l) {
+    const int s = (1 << l) - 1;
+    const Box scaled{r.x0 >> l, r.y0 >> l, (r.x1 + s) >> l, (r.y1 + s) >> l};
+    der[l] = scaled.grown(g).clipped(ws[l], hs[l]);
+  }
+  for (int l = levels; l >= 0; --l) {
+    Box b = der[l].grown(1).clipped(ws[l], hs[l]);
+    if (l < levels) {
+      const Box& up = grey[l + 1];
+      b = b.united(Box{2 * up.x0 - 2, 2 * up.y0 - 2, 2 * up.x1 + 2, 2 * up.y1 + 2}.clipped(ws[l], hs[l]));
+    }
+    grey[l] = b;
+  }
+}
+
+std::int32_t descale(std::int32_t v, int bits) noexcept { return (v + (1 << (bits - 1))) >> bits; }
+
+// Bilinear weights of the fractional offsets (a, b), summing to 2^14 exactly.
+void weights(double a, double b, std::int32_t w[4]) noexcept {
+  const double one = 1 << kWeightBits;
+  w[0] = static_cast<std::int32_t>(std::floor((1.0 - a) * (1.0 - b) * one + 0.5));
+  w[1] = static_cast<std::int32_t>(std::floor(a * (1.0 - b) * one + 0.5));
+  w[2] = static_cast<std::int32_t>(std::floor((1.0 - a) * b * one + 0.5));
+  w[3] = (1 << kWeightBits) - w[0] - w[1] - w[2];
+}
+
+// The (n+1) x (n+1) pixels from (x0, y0) of a level, coordinates clamped to
+// the level's image (edge replicated), into a dense patch.
+template <class T, class Get>
+void fetch(int x0, int y0, int n, int w, int h, T* patch, Get get) noexcept {
+  int cols[kLkMaxWindowPx + 1];
+  for (int i = 0; i <= n; ++i) cols[i] = clampi(x0 + i, 0, w - 1);
+  for (int j = 0; j <= n; ++j) {
+    const int y = clampi(y0 + j, 0, h - 1);
+    T* out = patch + j * (n + 1);
+    for (int i = 0; i <= n; ++i) out[i] = get(cols[i], y);
+  }
+}
+
+}  // namespace
+
+void bgr_to_grey(ColorView color, cv::Rect roi, GreyMutView grey) noexcept {
+  const Box b = Box::of(roi).clipped(std::min(color.width, grey.width), std::min(color.height, grey.height));
+  for (int y = b.y0; y <= b.y1; ++y) {
+    const Bgr8* c = color.row(y);
+    std::uint8_t* g = grey.row(y);
+    for (int x = b.x0; x <= b.x1; ++x)
+      g[x] = static_cast<std::uint8_t>((1868 * c[x].b + 9617 * c[x].g + 4899 * c[x].r + 8192) >> 14);
+  }
+}
+
+LkPyramid::LkPyramid(const LkLimits& limits) : limits_(limits) {
+  limits_.max_width = std::max(1, limits.max_width);
+  limits_.max_height = std::max(1, limits.max_height);
+  limits_.max_levels = std::clamp(limits.max_levels, 0, 12);
+  limits_.max_rois = std::max(1, limits.max_rois);
+  const std::size_t n = static_cast<std::size_t>(limits_.max_levels) + 1;
+  w_.assign(n, 0), h_.assign(n, 0), stride_.assign(n, 0);
+  img_.resize(n), der_.resize(n);
+  int ws[13], hs[13];
+  level_sizes(limits_.max_width, limits_.max_height, limits_.max_levels, ws, hs);
+  for (std::size_t l = 0; l < n; ++l) {
+    stride_[l] = ws[l];
+    const std::size_t px = static_cast<std::size_t>(ws[l]) * static_cast<std::size_t>(hs[l]);
+    img_[l].assign(px, 0);
+    der_[l].assign(2 * px, 0);
+  }
+  grey_rect_.assign(n * static_cast<std::size_t>(limits_.max_rois), cv::Rect());
+  der_rect_.assign(n * static_cast<std::size_t>(limits_.max_rois), cv::Rect());
+  row_.assign(static_cast<std::size_t>(limits_.max_width) + 8, 0);
+}
+
+int LkPyramid::grey_area(int width, int height, std::span<const cv::Rect> rois, int levels, int window_px,
+                         std::span<cv::Rect> out) noexcept {
+  if (width <= 0 || height <= 0 || levels < 0 || levels > 12) return 0;
+  int ws[13], hs[13];
+  level_sizes(width, height, levels, ws, hs);
+  int n = 0;
+  for (const cv::Rect& roi : rois) {
+    if (Box::of(roi).clipped(width, height).empty() || static_cast<std::size_t>(n) >= out.size()) continue;
+    Box grey[13], der[13];
+    roi_boxes(roi, levels, window_px, ws, hs, grey, der);
+    out[static_cast<std::size_t>(n++)] = grey[0].rect();
+  }
+  return n;
+}
+
+Result<void> LkPyramid::build(GreyView grey, std::span<const cv::Rect> rois, int levels, int window_px) {
+  if (grey.width > limits_.max_width || grey.height > limits_.max_height)
+    return fail(Errc::LimitExceeded, "lk pyramid: image " + std::to_string(grey.width) + "x" +
+                                         std::to_string(grey.height) + " beyond core.limits.max_width/max_height");
+  if (levels < 0 || levels > limits_.max_levels)
+    return fail(Errc::LimitExceeded, "lk pyramid: " + std::to_string(levels) + " levels beyond the limit of " +
+                                         std::to_string(limits_.max_levels));
+  if (window_px < 3 || window_px > kLkMaxWindowPx || window_px % 2 == 0)
+    return fail(Errc::InvalidInput, "lk pyramid: window " + std::to_string(window_px) +
+                                        " px is not odd within 3.." + std::to_string(kLkMaxWindowPx));
+  levels_ = levels;
+  window_px_ = window_px;
+  n_rois_ = 0;
+  if (grey.empty()) return {};
+  int ws[13], hs[13];
+  level_sizes(grey.width, grey.height, levels, ws, hs);
+  for (int l = 0; l <= levels; ++l) w_[static_cast<std::size_t>(l)] = ws[l], h_[static_cast<std::size_t>(l)] = hs[l];
+  const std::size_t mr = static_cast<std::size_t>(limits_.max_rois);
+  for (const cv::Rect& roi : rois) {
+    if (Box::of(roi).clipped(grey.width, grey.height).empty()) continue;
+    if (n_rois_ >= limits_.max_rois)
+      return fail(Errc::LimitExceeded, "lk pyramid: more than " + std::to_string(limits_.max_rois) +
+                                           " regions (core.limits.max_holes)");
+    Box gb[13], db[13];
+    roi_boxes(roi, levels, window_px, ws, hs, gb, db);
+    const std::size_t r = static_cast<std::size_t>(n_rois_++);
+    for (int l = 0; l <= levels; ++l) {
+      grey_rect_[static_cast<std::size_t>(l) * mr + r] = gb[l].rect();
+      der_rect_[static_cast<std::size_t>(l) * mr + r] = db[l].rect();
+    }
+    // Level 0: the caller's grey levels.
+    {
+      std::uint8_t* img = img_[0].data();
+      const int st = stride_[0];
+      for (int y = gb[0].y0; y <= gb[0].y1; ++y)
+        std::copy(grey.row(y) + gb[0].x0, grey.row(y) + gb[0].x1 + 1, img + y * st + gb[0].x0);
+    }
+    // Coarser levels: [1 4 6 4 1] x [1 4 6 4 1] / 256 on even pixels, rounded.
+    // Sums stay below 2^16: exact in int32.
+    for (int l = 1; l <= levels; ++l) {
+      const std::size_t lu = static_cast<std::size_t>(l);
+      const std::uint8_t* src = img_[lu - 1].data();
+      std::uint8_t* dst = img_[lu].data();
+      const int sst = stride_[lu - 1], dst_st = stride_[lu], sw = ws[l - 1], sh = hs[l - 1];
+      const Box& b = gb[l];
+      const int sx0 = std::max(0, 2 * b.x0 - 2), sx1 = std::min(sw - 1, 2 * b.x1 + 2);
+      std::int32_t* row = row_.data();
+      for (int y = b.y0; y <= b.y1; ++y) {
+        const std::uint8_t* r0 = src + clampi(2 * y - 2, 0, sh - 1) * sst;
+        const std::uint8_t* r1 = src + clampi(2 * y - 1, 0, sh - 1) * sst;
+        const std::uint8_t* r2 = src + clampi(2 * y, 0, sh - 1) * sst;
+        const std::uint8_t* r3 = src + clampi(2 * y + 1, 0, sh - 1) * sst;
+        const std::uint8_t* r4 = src + clampi(2 * y + 2, 0, sh - 1) * sst;
+        for (int x = sx0; x <= sx1; ++x) row[x] = r0[x] + 4 * (r1[x] + r3[x]) + 6 * r2[x] + r4[x];
+        std::uint8_t* out = dst + y * dst_st;
+        for (int x = b.x0; x <= b.x1; ++x) {
+          const int c = 2 * x;
+          const std::int32_t s = row[clampi(c - 2, 0, sw - 1)] + 4 * (row[clampi(c - 1, 0, sw - 1)] + row[clampi(c + 1, 0, sw - 1)]) +
+                                 6 * row[clampi(c, 0, sw - 1)] + row[clampi(c + 2, 0, sw - 1)];
+          out[x] = static_cast<std::uint8_t>((s + 128) >> 8);
+        }
+      }
+    }
+    // Scharr derivatives (|d| <= 16 x 255: int16).
+    for (int l = 0; l <= levels; ++l) {
+      const std::size_t lu = static_cast<std::size_t>(l);
+      const std::uint8_t* img = img_[lu].data();
+      std::int16_t* der = der_[lu].data();
+      const int st = stride_[lu], w = ws[l], h = hs[l];
+      const Box& b = db[l];
+      for (int y = b.y0; y <= b.y1; ++y) {
+        const std::uint8_t* ra = img + clampi(y - 1, 0, h - 1) * st;
+        const std::uint8_t* rb = img + y * st;
+        const std::uint8_t* rc = img + clampi(y + 1, 0, h - 1) * st;
+        std::int16_t* out = der + 2 * y * st;
+        for (int x = b.x0; x <= b.x1; ++x) {
+          const int xm = clampi(x - 1, 0, w - 1), xp = clampi(x + 1, 0, w - 1);
+          const int gx = 3 * (ra[xp] - ra[xm] + rc[xp] - rc[xm]) + 10 * (rb[xp] - rb[xm]);
+          const int gy = 3 * (rc[xm] - ra[xm] + rc[xp] - ra[xp]) + 10 * (rc[x] - ra[x]);
+          out[2 * x] = static_cast<std::int16_t>(gx);
+          out[2 * x + 1] = static_cast<std::int16_t>(gy);
+        }
+      }
+    }
+  }
+  return {};
+}
+
+bool LkPyramid::covers(int level, int x0, int y0, int x1, int y1, bool derivatives) const noexcept {
+  if (level < 0 || level > levels_) return false;
+  const std::size_t base = static_cast<std::size_t>(level) * static_cast<std::size_t>(limits_.max_rois);
+  const std::vector<cv::Rect>& rects = derivatives ? der_rect_ : grey_rect_;
+  for (int r = 0; r < n_rois_; ++r)
+    if (Box::of(rects[base + static_cast<std::size_t>(r)]).contains(x0, y0, x1, y1)) return true;
+  return false;
+}
+
+void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::Point2f> in,
+              std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
+              const LkParams& params) noexcept {
+  const std::size_t n = std::min({in.size(), out.size(), status.size(), err.size()});
+  const int win = params.window_px;
+  const int max_level = std::min({params.max_level, prev.levels(), next.levels()});
+  const bool usable = win >= 3 && win % 2 == 1 && win <= prev.window_px() && win <= next.window_px() &&
+                      max_level >= 0 && prev.width() == next.width() && prev.height() == next.height() &&
+                      prev.width() > 0;
+  const int side = win + 1;  // patch side: the window plus the bilinear neighbour
+  const double hw = (win - 1) / 2;
+  const double eps2 = params.epsilon_px * params.epsilon_px;
+  // Patches of the previous image (raw, then interpolated) and of the next.
+  std::int32_t ival[kLkMaxWindowPx * kLkMaxWindowPx], ixv[kLkMaxWindowPx * kLkMaxWindowPx],
+      iyv[kLkMaxWindowPx * kLkMaxWindowPx];
+  std::int16_t pdx[(kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1)], pdy[(kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1)];
+  std::uint8_t pi[(kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1)], pj[(kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1)];
+
+  // Interpolated grey levels (5 fractional bits) of the next image's window
+  // with corner (cx, cy) at `level`; false when it is outside the image or
+  // the built areas.
+  auto next_window = [&](int level, double cx, double cy, std::int32_t* jval) {
+    const int w = next.width(level), h = next.height(level);
+    const double fx = std::floor(cx), fy = std::floor(cy);
+    if (!(fx > -win - 1.0 && fy > -win - 1.0 && fx < w && fy < h)) return false;
+    const int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
+    if (!next.covers(level, clampi(ix, 0, w - 1), clampi(iy, 0, h - 1), clampi(ix + win, 0, w - 1),
+                     clampi(iy + win, 0, h - 1), false))
+      return false;
+    std::int32_t wt[4];
+    weights(cx - fx, cy - fy, wt);
+    fetch(ix, iy, win, w, h, pj, [&](int x, int y) { return next.at(level, x, y); });
+    for (int y = 0; y < win; ++y) {
+      const std::uint8_t* a = pj + y * side;
+      const std::uint8_t* b = a + side;
+      std::int32_t* o = jval + y * win;
+      for (int x = 0; x < win; ++x)
+        o[x] = descale(a[x] * wt[0] + a[x + 1] * wt[1] + b[x] * wt[2] + b[x + 1] * wt[3], kWeightBits - kGreyFracBits);
+    }
+    return true;
+  };
+
+  std::int32_t jval[kLkMaxWindowPx * kLkMaxWindowPx];
+  for (std::size_t i = 0; i < n; ++i) {
+    status[i] = 0;
+    err[i] = 0;
+    out[i] = in[i];
+    const double px = in[i].x, py = in[i].y;
+    if (!usable || !std::isfinite(px) || !std::isfinite(py)) continue;
+    bool ok = true;
+    double qx = 0, qy = 0;  // estimate in `next` at the current level (point, not window corner)
+    for (int level = max_level; level >= 0; --level) {
+      const double s = 1.0 / static_cast<double>(1 << level);
+      if (level == max_level) qx = px * s, qy = py * s;
+      else qx *= 2, qy *= 2;
+      const int w = prev.width(level), h = prev.height(level);
+      const double cx = px * s - hw, cy = py * s - hw;
+      const double fx = std::floor(cx), fy = std::floor(cy);
+      if (!(fx > -win - 1.0 && fy > -win - 1.0 && fx < w && fy < h)) {
+        if (level == 0) ok = false;
+        continue;
+      }
+      const int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
+      if (!prev.covers(level, clampi(ix, 0, w - 1), clampi(iy, 0, h - 1), clampi(ix + win, 0, w - 1),
+                       clampi(iy + win, 0, h - 1), true)) {
+        if (level == 0) ok = false;
+        continue;
+      }
+      std::int32_t wt[4];
+      weights(cx - fx, cy - fy, wt);
+      fetch(ix, iy, win, w, h, pi, [&](int x, int y) { return prev.at(level, x, y); });
+      fetch(ix, iy, win, w, h, pdx, [&](int x, int y) { return prev.dx(level, x, y); });
+      fetch(ix, iy, win, w, h, pdy, [&](int x, int y) { return prev.dy(level, x, y); });
+      std::int64_t a11 = 0, a12 = 0, a22 = 0;
+      for (int y = 0; y < win; ++y) {
+        const int r0 = y * side, r1 = r0 + side;
+        std::int32_t s11 = 0, s12 = 0, s22 = 0;  // one row: below 2^31 (41 x 4080^2)
+        for (int x = 0; x < win; ++x) {
+          const int o = y * win + x;
+          ival[o] = descale(pi[r0 + x] * wt[0] + pi[r0 + x + 1] * wt[1] + pi[r1 + x] * wt[2] + pi[r1 + x + 1] * wt[3],
+                            kWeightBits - kGreyFracBits);
+          const std::int32_t gx = descale(pdx[r0 + x] * wt[0] + pdx[r0 + x + 1] * wt[1] + pdx[r1 + x] * wt[2] +
+                                              pdx[r1 + x + 1] * wt[3],
+                                          kWeightBits);
+          const std::int32_t gy = descale(pdy[r0 + x] * wt[0] + pdy[r0 + x + 1] * wt[1] + pdy[r1 + x] * wt[2] +
+                                              pdy[r1 + x + 1] * wt[3],
+                                          kWeightBits);
+          ixv[o] = gx, iyv[o] = gy;
+          s11 += gx * gx, s12 += gx * gy, s22 += gy * gy;
+        }
+        a11 += s11, a12 += s12, a22 += s22;
+      }
+      const double A11 = static_cast<double>(a11) * kTensorScale, A12 = static_cast<double>(a12) * kTensorScale,
+                   A22 = static_cast<double>(a22) * kTensorScale;
+      const double det = A11 * A22 - A12 * A12;
+      const double min_eig = (A22 + A11 - std::sqrt((A11 - A22) * (A11 - A22) + 4.0 * A12 * A12)) /
+                             (2.0 * static_cast<double>(win * win));
+      if (min_eig < params.min_eigen_threshold || det < 1.1920929e-07) {
+        if (level == 0) ok = false;
+        continue;
+      }
+      const double inv_det = 1.0 / det;
+      double prev_dx = 0, prev_dy = 0;
+      for (int it = 0; it < params.max_iterations; ++it) {
+        if (!next_window(level, qx - hw, qy - hw, jval)) {
+          if (level == 0) ok = false;
+          break;
+        }
+        std::int64_t b1 = 0, b2 = 0;
+        for (int y = 0; y < win; ++y) {
+          std::int64_t r1 = 0, r2 = 0;  // |diff x grad| <= 8160 x 4080 per pixel
+          for (int x = 0; x < win; ++x) {
+            const int o = y * win + x;
+            const std::int32_t d = jval[o] - ival[o];
+            r1 += static_cast<std::int64_t>(d * ixv[o]);
+            r2 += static_cast<std::int64_t>(d * iyv[o]);
+          }
+          b1 += r1, b2 += r2;
+        }
+        const double B1 = static_cast<double>(b1) * kTensorScale, B2 = static_cast<double>(b2) * kTensorScale;
+        const double ddx = (A12 * B2 - A22 * B1) * inv_det, ddy = (A12 * B1 - A11 * B2) * inv_det;
+        qx += ddx, qy += ddy;
+        if (ddx * ddx + ddy * ddy <= eps2) break;
+        // Oscillating between two positions: take the middle.
+        if (it > 0 && std::fabs(ddx + prev_dx) < 0.01 && std::fabs(ddy + prev_dy) < 0.01) {
+          qx -= ddx * 0.5, qy -= ddy * 0.5;
+          break;
+        }
+        prev_dx = ddx, prev_dy = ddy;
+      }
+      if (!ok) break;
+    }
+    out[i] = cv::Point2f(static_cast<float>(qx), static_cast<float>(qy));
+    if (!ok || !(out[i].x >= 0 && out[i].y >= 0 && out[i].x < static_cast<float>(next.width()) &&
+                 out[i].y < static_cast<float>(next.height())))
+      continue;
+    // The error at the final position: the previous window of level 0 is the
+    // last one interpolated (level 0 always runs its setup when ok).
+    if (!next_window(0, qx - hw, qy - hw, jval)) continue;
+    std::int64_t sad = 0;
+    for (int o = 0; o < win * win; ++o) sad += std::abs(jval[o] - ival[o]);
+    err[i] = static_cast<float>(static_cast<double>(sad) / (static_cast<double>(1 << kGreyFracBits) * win * win));
+    status[i] = 1;
+  }
+}
+
+CornerSelector::CornerSelector(const LkLimits& limits) : limits_(limits) {
+  limits_.max_width = std::max(1, limits.max_width);
+  limits_.max_height = std::max(1, limits.max_height);
+  const std::size_t px = static_cast<std::size_t>(limits_.max_width) * static_cast<std::size_t>(limits_.max_height);
+  der_.assign(2 * px, 0);
+  score_.assign(px, 0);
+  // No two candidates are 8-neighbours (ties go to the first): at most one per 2x2 block.
+  cand_.assign(static_cast<std::size_t>((limits_.max_width + 1) / 2 + 1) *
+                   static_cast<std::size_t>((limits_.max_height + 1) / 2 + 1),
+               0);
+}
+
+int CornerSelector::select(GreyView grey, cv::Rect roi, GreyView mask, int max_count, double quality,
+                           double min_distance_px, std::span<cv::Point2f> out) noexcept {
+  const int want = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(std::max(0, max_count)), out.size()));
+  if (want == 0 || grey.empty() || grey.width > limits_.max_width || grey.height > limits_.max_height) return 0;
+  const Box r = Box::of(roi).clipped(grey.width, grey.height);
+  if (r.empty()) return 0;
+  const bool masked = !mask.empty();
+  if (masked && (mask.width != roi.width || mask.height != roi.height)) return 0;
+  auto allowed = [&](int x, int y) { return !masked || mask.at(x - roi.x, y - roi.y) != 0; };
+  // Work only around the mask: scores on its bounding box + 1 (for the local
+  // maximum test), Sobel on + 2, grey read on + 3, all clamped to the roi.
+  Box m;
+  if (masked) {
+    for (int y = r.y0; y <= r.y1; ++y)
+      for (int x = r.x0; x <= r.x1; ++x)
+        if (allowed(x, y)) m = m.united(Box{x, y, x, y});
+    if (m.empty()) return 0;
+  } else {
+    m = r;
+  }
+  auto clip_r = [&](Box b) {
+    return Box{std::max(b.x0, r.x0), std::max(b.y0, r.y0), std::min(b.x1, r.x1), std::min(b.y1, r.y1)};
+  };
+  const Box sb = clip_r(m.grown(1)), db = clip_r(m.grown(2));
+  const int dw = db.x1 - db.x0 + 1, sw = sb.x1 - sb.x0 + 1;
+  for (int y = db.y0; y <= db.y1; ++y) {
+    const std::uint8_t* ra = grey.row(std::max(y - 1, r.y0));
+    const std::uint8_t* rb = grey.row(y);
+    const std::uint8_t* rc = grey.row(std::min(y + 1, r.y1));
+    std::int16_t* o = der_.data() + 2 * static_cast<std::size_t>((y - db.y0) * dw);
+    for (int x = db.x0; x <= db.x1; ++x) {
+      const int xm = std::max(x - 1, r.x0), xp = std::min(x + 1, r.x1);
+      const int gx = ra[xp] - ra[xm] + rc[xp] - rc[xm] + 2 * (rb[xp] - rb[xm]);
+      const int gy = rc[xm] - ra[xm] + rc[xp] - ra[xp] + 2 * (rc[x] - ra[x]);
+      o[2 * (x - db.x0)] = static_cast<std::int16_t>(gx);
+      o[2 * (x - db.x0) + 1] = static_cast<std::int16_t>(gy);
+    }
+  }
+  // Minimum eigenvalue of the 3x3 structure tensor. Sums stay below 2^24 and
+  // the discriminant below 2^53: exact in double up to the square root.
+  auto der_at = [&](int x, int y, int c) {
+    x = clampi(x, r.x0, r.x1), y = clampi(y, r.y0, r.y1);
+    return static_cast<std::int32_t>(der_[2 * static_cast<std::size_t>((y - db.y0) * dw + (x - db.x0)) + static_cast<std::size_t>(c)]);
+  };
+  float best = 0;
+  for (int y = sb.y0; y <= sb.y1; ++y) {
+    float* so = score_.data() + static_cast<std::size_t>((y - sb.y0) * sw);
+    for (int x = sb.x0; x <= sb.x1; ++x) {
+      std::int32_t a = 0, b = 0, c = 0;
+      for (int v = -1; v <= 1; ++v)
+        for (int u = -1; u <= 1; ++u) {
+          const std::int32_t gx = der_at(x + u, y + v, 0), gy = der_at(x + u, y + v, 1);
+          a += gx * gx, b += gx * gy, c += gy * gy;
+        }
+      const double ad = a, bd = b, cd = c;
+      const double e = 0.5 * ((ad + cd) - std::sqrt((ad - cd) * (ad - cd) + 4.0 * bd * bd));
+      const float score = static_cast<float>(std::max(0.0, e));
+      so[x - sb.x0] = score;
+      if (m.contains(x, y, x, y) && allowed(x, y)) best = std::max(best, score);
+    }
+  }
+  if (!(best > 0)) return 0;
+  const double thresh = quality * static_cast<double>(best);
+  auto score_at = [&](int x, int y) { return score_[static_cast<std::size_t>((y - sb.y0) * sw + (x - sb.x0))]; };
+  std::size_t nc = 0;
+  const int cx0 = std::max(m.x0, r.x0 + 1), cx1 = std::min(m.x1, r.x1 - 1);
+  const int cy0 = std::max(m.y0, r.y0 + 1), cy1 = std::min(m.y1, r.y1 - 1);
+  for (int y = cy0; y <= cy1; ++y)
+    for (int x = cx0; x <= cx1; ++x) {
+      const float s = score_at(x, y);
+      if (!(static_cast<double>(s) > thresh) || !allowed(x, y)) continue;
+      // A 3x3 maximum; of equal neighbours the first in row order.
+      if (!(s > score_at(x - 1, y - 1) && s > score_at(x, y - 1) && s > score_at(x + 1, y - 1) && s > score_at(x - 1, y) &&
+            s >= score_at(x + 1, y) && s >= score_at(x - 1, y + 1) && s >= score_at(x, y + 1) && s >= score_at(x + 1, y + 1)))
+        continue;
+      if (nc >= cand_.size()) break;
+      cand_[nc++] = static_cast<std::uint32_t>((y - sb.y0) * sw + (x - sb.x0));
+    }
+  std::sort(cand_.begin(), cand_.begin() + static_cast<std::ptrdiff_t>(nc), [&](std::uint32_t p, std::uint32_t q) {
+    const float sp = score_[p], sq = score_[q];
+    return sp > sq || (sp == sq && p < q);
+  });
+  const double md2 = min_distance_px * min_distance_px;
+  int taken = 0;
+  for (std::size_t k = 0; k < nc && taken < want; ++k) {
+    const int x = static_cast<int>(cand_[k]) % sw + sb.x0, y = static_cast<int>(cand_[k]) / sw + sb.y0;
+    bool far = true;
+    for (int j = 0; j < taken && far; ++j) {
+      const double dx = out[static_cast<std::size_t>(j)].x - x, dy = out[static_cast<std::size_t>(j)].y - y;
+      far = dx * dx + dy * dy >= md2;
+    }
+    if (far) out[static_cast<std::size_t>(taken++)] = cv::Point2f(static_cast<float>(x), static_cast<float>(y));
+  }
+  return taken;
+}
+
+}  // namespace boothscan::core

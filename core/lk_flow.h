@@ -1,0 +1,150 @@
+// core/lk_flow.h — deterministic sparse pyramidal Lucas-Kanade tracking and
+// Shi-Tomasi corner selection, over regions of interest, in fixed memory.
+//
+// Why not OpenCV's calcOpticalFlowPyrLK / goodFeaturesToTrack: their SIMD
+// paths (NEON on arm64, SSE/AVX on x86-64) round differently, so the same
+// recording gave different texture coordinates on the booth (arm64) and on
+// the build machine. Here every step is scalar C++ with integer arithmetic
+// where it matters (grey levels, an exact integer 5-tap binomial pyramid,
+// Scharr / Sobel derivatives in int16, window sums in int32/int64) and IEEE
+// double elsewhere (the 2x2 solve, std::sqrt); the Makefile's
+// -ffp-contract=off keeps the compiler from fusing multiply-adds, so the
+// results are bit-identical on every architecture. Integer loops may be
+// vectorised by the compiler: integer results do not depend on it.
+//
+// The pyramid is computed only inside the caller's regions of interest
+// (clipped to the image): its cost follows the tracked area, not the frame.
+// Values never depend on the regions' extent: outside the image, pixels
+// replicate the image's edge, never a region's edge.
+//
+// Meaning of the parameters follows OpenCV's (window size, max level,
+// iteration count, epsilon, min-eigenvalue threshold, quality level, min
+// distance), so TrackParams keep their tuned values.
+#pragma once
+
+#include <cstdint>
+#include <opencv2/core/types.hpp>
+#include <span>
+#include <vector>
+
+#include "core/error.h"
+#include "core/frame.h"
+
+namespace boothscan::core {
+
+// Sizes the scratch of LkPyramid and CornerSelector (all allocated at
+// construction).
+struct LkLimits {
+  int max_width = 1280;   // level-0 image size, pixels
+  int max_height = 720;
+  int max_levels = 4;     // highest pyramid level (0 = the image only)
+  int max_rois = 16;      // regions of interest per pyramid
+};
+
+inline constexpr int kLkMaxWindowPx = 41;  // largest LK window side (odd)
+
+// The grey levels of `color` inside `roi` (clipped to both images) into
+// `grey` at the same coordinates: (1868 B + 9617 G + 4899 R + 8192) >> 14,
+// the BT.601 weights of OpenCV's 8-bit BGR2GRAY. Pixels outside are untouched.
+void bgr_to_grey(ColorView color, cv::Rect roi, GreyMutView grey) noexcept;
+
+// An image pyramid with Scharr derivatives, valid inside the regions given
+// to build(). Level l+1 = exact 5-tap binomial [1 4 6 4 1]/16 (separable,
+// rounded to nearest) of level l, sampled at even pixels; level sizes as
+// OpenCV's pyrDown: (w + 1) / 2. Not copyable (large buffers).
+class LkPyramid {
+ public:
+  explicit LkPyramid(const LkLimits& limits);
+  LkPyramid(const LkPyramid&) = delete;
+  LkPyramid& operator=(const LkPyramid&) = delete;
+  LkPyramid(LkPyramid&&) = default;
+  LkPyramid& operator=(LkPyramid&&) = default;
+
+  // Builds levels 0..levels from `grey`. `rois` (level-0 pixels, clipped to
+  // the image; empty ones ignored) bound where tracked points may start and
+  // end; the pixels an LK window of `window_px` reads around them, at every
+  // level, are covered here. `grey` is read inside grey_area()'s rectangles
+  // only (the rois grown by about 2^levels x window_px / 2).
+  // Errors: LimitExceeded (image, levels or roi count beyond the LkLimits),
+  // InvalidInput (even or too large window, negative levels).
+  Result<void> build(GreyView grey, std::span<const cv::Rect> rois, int levels, int window_px);
+
+  // The level-0 rectangles of `grey` that build() with these arguments reads,
+  // one per non-empty roi, into `out` (size >= rois.size()); returns the
+  // count. Callers converting colour to grey only where needed convert these.
+  static int grey_area(int width, int height, std::span<const cv::Rect> rois, int levels, int window_px,
+                       std::span<cv::Rect> out) noexcept;
+
+  int levels() const noexcept { return levels_; }
+  int width(int level = 0) const noexcept { return w_[static_cast<std::size_t>(level)]; }
+  int height(int level = 0) const noexcept { return h_[static_cast<std::size_t>(level)]; }
+  int window_px() const noexcept { return window_px_; }
+  // Grey level at (x, y) of `level` (valid inside the built areas only).
+  std::uint8_t at(int level, int x, int y) const noexcept {
+    return img_[static_cast<std::size_t>(level)][static_cast<std::size_t>(y * stride_[static_cast<std::size_t>(level)] + x)];
+  }
+  // Scharr derivatives (3, 10, 3; 32 x the grey-level slope) at (x, y).
+  std::int16_t dx(int level, int x, int y) const noexcept {
+    return der_[static_cast<std::size_t>(level)][2 * static_cast<std::size_t>(y * stride_[static_cast<std::size_t>(level)] + x)];
+  }
+  std::int16_t dy(int level, int x, int y) const noexcept {
+    return der_[static_cast<std::size_t>(level)][2 * static_cast<std::size_t>(y * stride_[static_cast<std::size_t>(level)] + x) + 1];
+  }
+  // True when the pixels [x0, x1] x [y0, y1] of `level` (inside the level's
+  // image) lie within one built area: with derivatives (`derivatives`) or
+  // grey levels only.
+  bool covers(int level, int x0, int y0, int x1, int y1, bool derivatives) const noexcept;
+
+ private:
+  LkLimits limits_;
+  int levels_ = -1, window_px_ = 0, n_rois_ = 0;
+  std::vector<int> w_, h_, stride_;
+  std::vector<std::vector<std::uint8_t>> img_;
+  std::vector<std::vector<std::int16_t>> der_;
+  std::vector<cv::Rect> grey_rect_, der_rect_;  // per (level, roi): level x max_rois
+  std::vector<std::int32_t> row_;               // vertical sums of one row (downsampling)
+};
+
+struct LkParams {
+  int window_px = 21;                  // odd, <= kLkMaxWindowPx
+  int max_level = 3;                   // <= both pyramids' levels()
+  int max_iterations = 20;             // per level
+  double epsilon_px = 0.03;            // stop when an update is shorter
+  // Points whose window's structure tensor has a smaller eigenvalue (per
+  // pixel, Scharr units / 2^20 as OpenCV's minEigThreshold) are lost.
+  double min_eigen_threshold = 1e-4;
+};
+
+// Tracks points from `prev` to `next` (pyramids of the same image size,
+// built with window >= params.window_px). out[i] is the position in `next`
+// (level-0 pixels, pixel centres at integers); status[i] 1 = tracked, 0 =
+// lost: the window left the image or the built areas, its texture is flat
+// (min eigenvalue below the threshold) or the result is outside the image.
+// err[i] = mean absolute grey difference over the final window (0..255).
+// Sizes: out, status, err >= in.size(). Allocates nothing.
+void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::Point2f> in,
+              std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
+              const LkParams& params) noexcept;
+
+// Shi-Tomasi corners as goodFeaturesToTrack (block 3, Sobel 3, minimum
+// eigenvalue): within `roi` of `grey` (clipped; read only inside it, its edge
+// replicated), at pixels where `mask` (empty, or roi.width x roi.height:
+// mask(x - roi.x, y - roi.y); another size gives no corner) is non-zero, not on the roi's outermost pixels; a 3x3 local
+// maximum (ties: the first in row order) scoring above `quality` x the best
+// score in the mask; strongest first (ties: row order), each at least
+// `min_distance_px` from every stronger one taken. Writes at most
+// min(max_count, out.size()) points (image coordinates); returns the count.
+class CornerSelector {
+ public:
+  explicit CornerSelector(const LkLimits& limits);
+  int select(GreyView grey, cv::Rect roi, GreyView mask, int max_count, double quality, double min_distance_px,
+             std::span<cv::Point2f> out) noexcept;
+
+ private:
+  LkLimits limits_;
+  std::vector<std::int16_t> der_;       // Sobel dx, dy per roi pixel
+  std::vector<float> score_;            // minimum eigenvalue per roi pixel
+  std::vector<std::uint32_t> cand_;     // candidate pixel indices
+};
+
+}  // namespace boothscan::core
