@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 #include <string>
 
 #include "core/preview.h"
@@ -83,11 +82,38 @@ constexpr std::int16_t kVisible = -1, kUnseen = -2;
 
 cv::Mat header(const cv::Mat& buf, int w, int h) { return buf(cv::Rect(0, 0, w, h)); }
 
-cv::Mat color_mat(const ColorView& c) {
-  return cv::Mat(c.height, c.width, CV_8UC3, const_cast<Bgr8*>(c.data), static_cast<std::size_t>(c.stride_bytes));
+bool usable(const ColorView& c, int w, int h) { return !c.empty() && c.width == w && c.height == h; }
+
+GreyMutView grey_view(const cv::Mat& m) {
+  return {const_cast<std::uint8_t*>(m.ptr<std::uint8_t>(0)), m.cols, m.rows, static_cast<std::ptrdiff_t>(m.step)};
 }
 
-bool usable(const ColorView& c, int w, int h) { return !c.empty() && c.width == w && c.height == h; }
+// The pyramids hold up to 6 levels; windows are odd (TrackParams' meaning as OpenCV's).
+constexpr int kLkMaxLevels = 6;
+// A tracked point's pyramid area: the bounding box of where the points were
+// last seen, grown by this (per-frame motion of an arm in the synth
+// scenarios stays well below it; a point beyond it is lost, not misread).
+constexpr int kLkSearchMarginPx = 32;
+
+LkLimits lk_limits(const Limits& l) {
+  return LkLimits{std::max(1, l.max_width), std::max(1, l.max_height), kLkMaxLevels, std::max(1, l.max_holes)};
+}
+int lk_window(const TrackParams& p) { return std::clamp(p.window_px | 1, 3, kLkMaxWindowPx); }
+int lk_levels(const TrackParams& p) { return std::clamp(p.pyramid_levels, 0, kLkMaxLevels); }
+LkParams lk_params(const TrackParams& p) {
+  LkParams lp;
+  lp.window_px = lk_window(p);
+  lp.max_level = lk_levels(p);
+  lp.max_iterations = 20;
+  lp.epsilon_px = 0.03;
+  return lp;
+}
+
+void grow_box(cv::Rect& box, const cv::Point2f& p) {
+  const int x = static_cast<int>(std::floor(p.x)), y = static_cast<int>(std::floor(p.y));
+  const cv::Rect q(x, y, 2, 2);
+  box = box.area() == 0 ? q : (box | q);
+}
 
 float median_of(std::vector<float>& v, std::size_t n) {
   auto mid = v.begin() + static_cast<std::ptrdiff_t>(n / 2);
@@ -165,7 +191,7 @@ bool fit_affine(const cv::Point2f* src, const cv::Point2f* dst, const std::uint8
 
 }  // namespace
 
-Tracker::Tracker(const Limits& limits) : limits_(limits) {
+Tracker::Tracker(const Limits& limits) : limits_(limits), corner_selector_(lk_limits(limits)) {
   const MeshCapacity cap = mesh_capacity(limits);
   max_faces_ = cap.faces;
   max_vertices_ = cap.vertices;
@@ -186,7 +212,11 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   stamp_buf_.create(h, w, CV_32S);
   region_roi_.assign(max_holes_, cv::Rect());
   queue_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
-  for (auto& p : pyramid_) p.reserve(16);
+  pyramid_.reserve(3);
+  for (int i = 0; i < 3; ++i) pyramid_.emplace_back(lk_limits(limits));
+  lk_rois_.assign(max_holes_, cv::Rect());
+  grey_rois_.assign(max_holes_, cv::Rect());
+  border_box_.assign(max_holes_, cv::Rect());
   face_frame_.assign(max_faces_, kVisible);
   vpx_.assign(max_vertices_, OpenMesh::Vec2f(0, 0));
   vok_.assign(max_vertices_, 0);
@@ -218,7 +248,7 @@ Tracker::Tracker(const Limits& limits) : limits_(limits) {
   border_frame_.assign(nb, {});
   fit_src_.assign(nb, {});
   fit_dst_.assign(nb, {});
-  corners_.reserve(static_cast<std::size_t>(std::max(kMaxHoleFeatures, kMaxBorderFeatures)) + 8);
+  corners_.assign(static_cast<std::size_t>(std::max(kMaxHoleFeatures, kMaxBorderFeatures)), {});
   part_pts_.assign(max_holes_ * kPartSamples, {});
   part_n_.assign(max_holes_, 0);
   left_at_.assign(max_holes_ * max_frames_, -1);
@@ -380,12 +410,32 @@ bool Tracker::body_texel(int hole, int x, int y) const noexcept {
   return z >= hole_zmin_[k] - 0.05f && z <= hole_zmax_[k] + 0.10f;
 }
 
-bool Tracker::build_pyramid(const ColorView& color, int slot, const TrackParams& params) {
-  cv::Mat grey = header(grey_buf_[slot], width_, height_);
-  cv::cvtColor(color_mat(color), grey, cv::COLOR_BGR2GRAY);
-  cv::buildOpticalFlowPyramid(grey, pyramid_[slot], cv::Size(params.window_px, params.window_px),
-                              params.pyramid_levels, true);
-  return true;
+// The grey levels and pyramid of `color` around each hole's points: its
+// features (the capture frame's, or the alive ones where the last frame put
+// them) and its border features (capture positions and where they were last
+// tracked), only there: the cost follows the holes, not the frame.
+bool Tracker::build_pyramid(const ColorView& color, int slot, bool capture_points, const TrackParams& params) {
+  const int win = lk_window(params), levels = lk_levels(params);
+  const cv::Rect image(0, 0, width_, height_);
+  int n = 0;
+  for (std::size_t h = 0; h < n_holes_; ++h) {
+    cv::Rect box = border_box_[h];
+    for (int i = feat_start_[h]; i < feat_start_[h + 1]; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      if (capture_points) grow_box(box, feat_capture_[ui]);
+      else if (feat_alive_[ui]) grow_box(box, feat_prev_[ui]);
+    }
+    for (int i = border_start_[h]; i < border_start_[h + 1]; ++i) grow_box(box, border_capture_[static_cast<std::size_t>(i)]);
+    if (box.area() == 0) continue;
+    const cv::Rect roi = cv::Rect(box.x - kLkSearchMarginPx, box.y - kLkSearchMarginPx, box.width + 2 * kLkSearchMarginPx,
+                                  box.height + 2 * kLkSearchMarginPx) & image;
+    if (roi.area() > 0) lk_rois_[static_cast<std::size_t>(n++)] = roi;
+  }
+  const std::span<const cv::Rect> rois(lk_rois_.data(), static_cast<std::size_t>(n));
+  const int ng = LkPyramid::grey_area(width_, height_, rois, levels, win, grey_rois_);
+  const GreyMutView grey = grey_view(header(grey_buf_[slot], width_, height_));
+  for (int i = 0; i < ng; ++i) bgr_to_grey(color, grey_rois_[static_cast<std::size_t>(i)], grey);
+  return pyramid_[static_cast<std::size_t>(slot)].build(grey, rois, levels, win).has_value();
 }
 
 // The occluding part in front of hole k, as a mask in part_buf_(roi): the
@@ -451,7 +501,7 @@ int Tracker::build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, co
 
 void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
   cv::Mat hole_map = header(hole_map_buf_, width_, height_);
-  cv::Mat grey = header(grey_buf_[0], width_, height_);
+  const GreyMutView grey = grey_view(header(grey_buf_[0], width_, height_));
   cv::Mat zvis = header(zvis_buf_, width_, height_);
   cv::Mat inner = header(inner_buf_, width_, height_);
   ensure_kernel(erode_kernel_, kernel_sizes_[0], std::max(0, params.footprint_erode_px));
@@ -529,11 +579,12 @@ void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
       region_roi_[k] = x1 >= x0 ? cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1) : cv::Rect();
     }
     cv::erode(mask, eroded, erode_kernel_);
-    cv::goodFeaturesToTrack(grey(roi), corners_, max_feat, params.feature_quality, params.feature_min_distance_px,
-                            eroded);
-    for (const cv::Point2f& p : corners_) {
+    bgr_to_grey(capture_color_, roi, grey);
+    const int nc = corner_selector_.select(grey, roi, grey_view(eroded), max_feat, params.feature_quality,
+                                           params.feature_min_distance_px, corners_);
+    for (int j = 0; j < nc; ++j) {
       const std::size_t i = static_cast<std::size_t>(nf++);
-      feat_capture_[i] = cv::Point2f(p.x + static_cast<float>(roi.x), p.y + static_cast<float>(roi.y));
+      feat_capture_[i] = corners_[static_cast<std::size_t>(j)];
       feat_alive_[i] = 1;
     }
     holes_[k].features = nf - feat_start_[k];
@@ -552,11 +603,9 @@ void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
         if (r[x] && (near_part[x] || in[x] || z[x] < znear || z[x] > zfar)) r[x] = 0;
     }
     if (max_border > 0) {
-      cv::goodFeaturesToTrack(grey(roi), corners_, max_border, params.feature_quality,
-                              params.feature_min_distance_px, ring);
-      for (const cv::Point2f& p : corners_)
-        border_capture_[static_cast<std::size_t>(nb++)] =
-            cv::Point2f(p.x + static_cast<float>(roi.x), p.y + static_cast<float>(roi.y));
+      const int found = corner_selector_.select(grey, roi, grey_view(ring), max_border, params.feature_quality,
+                                                params.feature_min_distance_px, corners_);
+      for (int j = 0; j < found; ++j) border_capture_[static_cast<std::size_t>(nb++)] = corners_[static_cast<std::size_t>(j)];
     }
     holes_[k].border_features = nb - border_start_[k];
   }
@@ -573,13 +622,12 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
   if (!params.compensate_sway) return true;
   const int b = border_start_[k], n = border_start_[k + 1] - b;
   if (n <= 0) return false;
-  cv::Mat src(n, 1, CV_32FC2, &border_capture_[static_cast<std::size_t>(b)]);
-  cv::Mat dst(n, 1, CV_32FC2, &border_frame_[static_cast<std::size_t>(b)]);
-  cv::Mat status(n, 1, CV_8U, lk_status_.data()), err(n, 1, CV_32F, lk_err_.data());
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.03);
-  cv::calcOpticalFlowPyrLK(pyramid_[0], pyramid_[slot], src, dst, status, err,
-                           cv::Size(params.window_px, params.window_px), params.pyramid_levels, crit);
+  const std::size_t un = static_cast<std::size_t>(n);
+  lk_track(pyramid_[0], pyramid_[static_cast<std::size_t>(slot)], {&border_capture_[static_cast<std::size_t>(b)], un},
+           {&border_frame_[static_cast<std::size_t>(b)], un}, {lk_status_.data(), un}, {lk_err_.data(), un},
+           lk_params(params));
   int m = 0;
+  cv::Rect tracked;
   for (int i = 0; i < n; ++i) {
     const cv::Point2f q = border_frame_[static_cast<std::size_t>(b + i)];
     if (!lk_status_[static_cast<std::size_t>(i)] || lk_err_[static_cast<std::size_t>(i)] > params.max_track_error ||
@@ -587,8 +635,10 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
       continue;
     fit_src_[static_cast<std::size_t>(m)] = border_capture_[static_cast<std::size_t>(b + i)];
     fit_dst_[static_cast<std::size_t>(m)] = q;
+    grow_box(tracked, q);
     ++m;
   }
+  if (m > 0) border_box_[k] = tracked;
   if (m < 3) return false;
   // Few features: the median displacement.
   for (int i = 0; i < m; ++i) {
@@ -886,12 +936,14 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   }
   stats.rule_used = rule;
 
-  build_pyramid(capture, 0, params);
   regions_ready_ = true;  // pick_features() builds them
   capture_index_ = c;
   capture_depth_ = static_cast<std::size_t>(c) < frames.depths.size() ? frames.depths[static_cast<std::size_t>(c)]
                                                                     : DepthView{};
+  capture_color_ = capture;
   pick_features(mesh, params);
+  for (std::size_t h = 0; h < n_holes_; ++h) border_box_[h] = cv::Rect();
+  build_pyramid(capture, 0, true, params);
   const int total_feat = feat_start_[n_holes_];
   for (std::size_t k = 0; k < n_holes_; ++k) {
     hole_done_[k] = 0;
@@ -923,7 +975,6 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   int n_processed = 0;
   processed_[static_cast<std::size_t>(n_processed++)] = c;
   int next_slot = 0;  // pyramid of the frame after k (initially the capture frame)
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.03);
   for (int k = c - 1; k >= 0; --k) {
     bool all_done = true;
     for (std::size_t h = 0; h < n_holes_; ++h) all_done = all_done && hole_done_[h];
@@ -931,13 +982,13 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     const ColorView& color = frames.colors[static_cast<std::size_t>(k)];
     if (!usable(color, width_, height_)) continue;
     const int slot = next_slot == 1 ? 2 : 1;
-    build_pyramid(color, slot, params);
+    build_pyramid(color, slot, false, params);
     ++stats.frames_tracked;
     if (total_feat > 0) {
-      cv::Mat src(total_feat, 1, CV_32FC2, feat_prev_.data()), dst(total_feat, 1, CV_32FC2, feat_next_.data());
-      cv::Mat status(total_feat, 1, CV_8U, lk_status_.data()), err(total_feat, 1, CV_32F, lk_err_.data());
-      cv::calcOpticalFlowPyrLK(pyramid_[next_slot], pyramid_[slot], src, dst, status, err,
-                               cv::Size(params.window_px, params.window_px), params.pyramid_levels, crit);
+      const std::size_t un = static_cast<std::size_t>(total_feat);
+      lk_track(pyramid_[static_cast<std::size_t>(next_slot)], pyramid_[static_cast<std::size_t>(slot)],
+               {feat_prev_.data(), un}, {feat_next_.data(), un}, {lk_status_.data(), un}, {lk_err_.data(), un},
+               lk_params(params));
       for (int i = 0; i < total_feat; ++i) {
         const auto ui = static_cast<std::size_t>(i);
         const cv::Point2f q = feat_next_[ui];

@@ -49,11 +49,13 @@
 // median translation alone when few features survive. Texture maps
 // capture-frame projections of recovered vertices through it.
 //
+// Features and LK: core/lk_flow (corner selection and pyramidal LK of our
+// own, bit-identical on arm64 and x86-64), pyramids built only around each
+// hole's features: the points' bounding box grown by kLkSearchMarginPx.
+//
 // Fixed memory: built once from Limits (max_frames, max_width/height,
 // max_triangles, max_holes); run() allocates nothing in this code. OpenCV
-// allocates inside goodFeaturesToTrack, its morphology and LK; the amount is
-// constant per capture. (Measured: 48 allocations per run are still counted
-// as ours, constant; not traced yet.)
+// allocates inside its morphology; the amount is constant per capture.
 #pragma once
 
 #include <cstdint>
@@ -64,6 +66,7 @@
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/limits.h"
+#include "core/lk_flow.h"
 #include "core/mesh.h"
 
 namespace boothscan::core {
@@ -248,7 +251,7 @@ class Tracker {
   bool build_footprints(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params, TrackStats& stats);
   void pick_features(const Mesh& mesh, const TrackParams& params);
   int build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, const TrackParams& params);
-  bool build_pyramid(const ColorView& color, int slot, const TrackParams& params);
+  bool build_pyramid(const ColorView& color, int slot, bool frame_features, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
   bool point_seen(float cu, float cv_, double z_m, const Affine2& a, DepthView depth,
@@ -269,7 +272,10 @@ class Tracker {
   cv::Mat grey_buf_[3];
   cv::Mat hole_map_buf_, mask_buf_, ring_buf_, tmp_buf_, inner_buf_, zvis_buf_;
   std::vector<cv::Rect> hole_roi_;             // footprint bounding box per hole
-  std::vector<cv::Mat> pyramid_[3];  // 0 = capture, 1/2 ping-pong
+  std::vector<LkPyramid> pyramid_;   // 0 = capture, 1/2 ping-pong
+  CornerSelector corner_selector_;
+  std::vector<cv::Rect> lk_rois_, grey_rois_;  // per hole: where the points are (+ margin), and its grey area
+  std::vector<cv::Rect> border_box_;           // per hole: border features' last tracked bounding box
   cv::Mat erode_kernel_, ring_inner_kernel_, ring_outer_kernel_;
   int kernel_sizes_[3]{-1, -1, -1};
 
@@ -320,6 +326,7 @@ class Tracker {
   std::vector<cv::Point2f> part_pts_;
   std::vector<int> part_n_;
   DepthView capture_depth_;
+  ColorView capture_color_;
 };
 
 }  // namespace boothscan::core
