@@ -66,8 +66,6 @@ void roi_boxes(const cv::Rect& roi, int levels, int window_px, const int* ws, co
   }
 }
 
-std::int32_t descale(std::int32_t v, int bits) noexcept { return (v + (1 << (bits - 1))) >> bits; }
-
 // Bilinear weights of the fractional offsets (a, b), summing to 2^14 exactly.
 void weights(double a, double b, std::int32_t w[4]) noexcept {
   const double one = 1 << kWeightBits;
@@ -77,22 +75,9 @@ void weights(double a, double b, std::int32_t w[4]) noexcept {
   w[3] = (1 << kWeightBits) - w[0] - w[1] - w[2];
 }
 
-// The (n+1) x (n+1) pixels from (x0, y0) of a level, coordinates clamped to
-// the level's image (edge replicated), into a dense patch.
-template <class T, class Get>
-void fetch(int x0, int y0, int n, int w, int h, T* patch, Get get) noexcept {
-  int cols[kLkMaxWindowPx + 1];
-  for (int i = 0; i <= n; ++i) cols[i] = clampi(x0 + i, 0, w - 1);
-  for (int j = 0; j <= n; ++j) {
-    const int y = clampi(y0 + j, 0, h - 1);
-    T* out = patch + j * (n + 1);
-    for (int i = 0; i <= n; ++i) out[i] = get(cols[i], y);
-  }
-}
-
 }  // namespace
 
-void bgr_to_grey(ColorView color, cv::Rect roi, GreyMutView grey) noexcept {
+[[gnu::optimize("vect-cost-model=dynamic")]] void bgr_to_grey(ColorView color, cv::Rect roi, GreyMutView grey) noexcept {
   const Box b = Box::of(roi).clipped(std::min(color.width, grey.width), std::min(color.height, grey.height));
   for (int y = b.y0; y <= b.y1; ++y) {
     const Bgr8* c = color.row(y);
@@ -138,7 +123,9 @@ int LkPyramid::grey_area(int width, int height, std::span<const cv::Rect> rois, 
   return n;
 }
 
-Result<void> LkPyramid::build(GreyView grey, std::span<const cv::Rect> rois, int levels, int window_px) {
+// Integer only: the vectoriser may take its loops (see interpolate_rows).
+[[gnu::optimize("vect-cost-model=dynamic")]] Result<void> LkPyramid::build(GreyView grey, std::span<const cv::Rect> rois,
+                                                                            int levels, int window_px) {
   if (grey.width > limits_.max_width || grey.height > limits_.max_height)
     return fail(Errc::LimitExceeded, "lk pyramid: image " + std::to_string(grey.width) + "x" +
                                          std::to_string(grey.height) + " beyond core.limits.max_width/max_height");
@@ -235,6 +222,115 @@ bool LkPyramid::covers(int level, int x0, int y0, int x1, int y1, bool derivativ
   return false;
 }
 
+namespace {
+
+// Rows of an (n+1) x (n+1) window from (x0, y0) of a level: pointers into the
+// level where the window lies inside the image, else into `patch`, filled
+// with the image's edge replicated. `chans` values per pixel.
+template <class T, class RowOf>
+void window_rows(int x0, int y0, int n, int w, int h, int chans, RowOf row_of, T* patch, const T** rows) noexcept {
+  if (x0 >= 0 && y0 >= 0 && x0 + n <= w - 1 && y0 + n <= h - 1) {
+    for (int j = 0; j <= n; ++j) rows[j] = row_of(y0 + j) + chans * x0;
+    return;
+  }
+  int cols[kLkMaxWindowPx + 1];
+  for (int i = 0; i <= n; ++i) cols[i] = clampi(x0 + i, 0, w - 1);
+  for (int j = 0; j <= n; ++j) {
+    const T* src = row_of(clampi(y0 + j, 0, h - 1));
+    T* out = patch + j * (n + 1) * chans;
+    for (int i = 0; i <= n; ++i)
+      for (int c = 0; c < chans; ++c) out[i * chans + c] = src[cols[i] * chans + c];
+    rows[j] = out;
+  }
+}
+
+constexpr int kPatch = (kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1);
+constexpr int kWin = kLkMaxWindowPx * kLkMaxWindowPx;
+
+// Integer kernels: the vectoriser may take them (GCC's -O2 cost model
+// declines loops of a runtime trip count); integer results do not depend on
+// it. No floating point in here.
+[[gnu::optimize("vect-cost-model=dynamic")]] void interpolate_rows(const std::uint8_t* const* rows, int win,
+                                                                   const std::int32_t* wt, std::int32_t* val) noexcept {
+  const std::int32_t w0 = wt[0], w1 = wt[1], w2 = wt[2], w3 = wt[3];
+  for (int y = 0; y < win; ++y) {
+    const std::uint8_t* a = rows[y];
+    const std::uint8_t* b = rows[y + 1];
+    std::int32_t* o = val + y * win;
+    for (int x = 0; x < win; ++x)
+      o[x] = (a[x] * w0 + a[x + 1] * w1 + b[x] * w2 + b[x + 1] * w3 + (1 << (kWeightBits - kGreyFracBits - 1))) >>
+             (kWeightBits - kGreyFracBits);
+  }
+}
+
+// Sums of (j - i) x gx and (j - i) x gy over the window, one row in int32
+// (below 2^31: 41 x 8160 x 4080).
+[[gnu::optimize("vect-cost-model=dynamic")]] void mismatch_sums(const std::int32_t* jval, const std::int32_t* ival,
+                                                                const std::int32_t* ixv, const std::int32_t* iyv,
+                                                                int win, std::int64_t& b1, std::int64_t& b2) noexcept {
+  b1 = 0, b2 = 0;
+  for (int y = 0; y < win; ++y) {
+    const std::int32_t* jv = jval + y * win;
+    const std::int32_t* iv = ival + y * win;
+    const std::int32_t* gx = ixv + y * win;
+    const std::int32_t* gy = iyv + y * win;
+    std::int32_t r1 = 0, r2 = 0;
+    for (int x = 0; x < win; ++x) {
+      const std::int32_t d = jv[x] - iv[x];
+      r1 += d * gx[x];
+      r2 += d * gy[x];
+    }
+    b1 += r1, b2 += r2;
+  }
+}
+
+// Interpolated Scharr derivatives (interleaved rows) of the window and their
+// structure tensor sums (one row in int32: below 2^31, 41 x 4080^2).
+[[gnu::optimize("vect-cost-model=dynamic")]] void interpolate_gradients(const std::int16_t* const* rows, int win,
+                                                                        const std::int32_t* wt, std::int32_t* ixv,
+                                                                        std::int32_t* iyv, std::int64_t& a11,
+                                                                        std::int64_t& a12, std::int64_t& a22) noexcept {
+  const std::int32_t w0 = wt[0], w1 = wt[1], w2 = wt[2], w3 = wt[3];
+  constexpr std::int32_t half = 1 << (kWeightBits - 1);
+  for (int y = 0; y < win; ++y) {
+    const std::int16_t* a = rows[y];
+    const std::int16_t* b = rows[y + 1];
+    std::int32_t* ox = ixv + y * win;
+    std::int32_t* oy = iyv + y * win;
+    std::int32_t s11 = 0, s12 = 0, s22 = 0;
+    for (int x = 0; x < win; ++x) {
+      const std::int32_t gx = (a[2 * x] * w0 + a[2 * x + 2] * w1 + b[2 * x] * w2 + b[2 * x + 2] * w3 + half) >> kWeightBits;
+      const std::int32_t gy =
+          (a[2 * x + 1] * w0 + a[2 * x + 3] * w1 + b[2 * x + 1] * w2 + b[2 * x + 3] * w3 + half) >> kWeightBits;
+      ox[x] = gx, oy[x] = gy;
+      s11 += gx * gx, s12 += gx * gy, s22 += gy * gy;
+    }
+    a11 += s11, a12 += s12, a22 += s22;
+  }
+}
+
+// Interpolated grey levels (5 fractional bits) of a window with corner
+// (cx, cy) at `level` of `pyr`; false when it is outside the image or the
+// built areas.
+bool interpolate_grey(const LkPyramid& pyr, int level, int win, double cx, double cy, std::uint8_t* patch,
+                      std::int32_t* val) noexcept {
+  const int w = pyr.width(level), h = pyr.height(level);
+  const double fx = std::floor(cx), fy = std::floor(cy);
+  if (!(fx > -win - 1.0 && fy > -win - 1.0 && fx < w && fy < h)) return false;
+  const int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
+  if (!pyr.covers(level, clampi(ix, 0, w - 1), clampi(iy, 0, h - 1), clampi(ix + win, 0, w - 1),
+                  clampi(iy + win, 0, h - 1), false))
+    return false;
+  std::int32_t wt[4];
+  weights(cx - fx, cy - fy, wt);
+  const std::uint8_t* rows[kLkMaxWindowPx + 1];
+  window_rows(ix, iy, win, w, h, 1, [&](int y) { return pyr.grey_row(level, y); }, patch, rows);
+  interpolate_rows(rows, win, wt, val);
+  return true;
+}
+
+}  // namespace
+
 void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::Point2f> in,
               std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
               const LkParams& params) noexcept {
@@ -244,40 +340,13 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
   const bool usable = win >= 3 && win % 2 == 1 && win <= prev.window_px() && win <= next.window_px() &&
                       max_level >= 0 && prev.width() == next.width() && prev.height() == next.height() &&
                       prev.width() > 0;
-  const int side = win + 1;  // patch side: the window plus the bilinear neighbour
   const double hw = (win - 1) / 2;
   const double eps2 = params.epsilon_px * params.epsilon_px;
-  // Patches of the previous image (raw, then interpolated) and of the next.
-  std::int32_t ival[kLkMaxWindowPx * kLkMaxWindowPx], ixv[kLkMaxWindowPx * kLkMaxWindowPx],
-      iyv[kLkMaxWindowPx * kLkMaxWindowPx];
-  std::int16_t pdx[(kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1)], pdy[(kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1)];
-  std::uint8_t pi[(kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1)], pj[(kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1)];
+  // The previous image's window (interpolated grey, derivatives) and the next's.
+  std::int32_t ival[kWin], ixv[kWin], iyv[kWin], jval[kWin];
+  std::uint8_t gpatch[kPatch];
+  std::int16_t dpatch[2 * kPatch];
 
-  // Interpolated grey levels (5 fractional bits) of the next image's window
-  // with corner (cx, cy) at `level`; false when it is outside the image or
-  // the built areas.
-  auto next_window = [&](int level, double cx, double cy, std::int32_t* jval) {
-    const int w = next.width(level), h = next.height(level);
-    const double fx = std::floor(cx), fy = std::floor(cy);
-    if (!(fx > -win - 1.0 && fy > -win - 1.0 && fx < w && fy < h)) return false;
-    const int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
-    if (!next.covers(level, clampi(ix, 0, w - 1), clampi(iy, 0, h - 1), clampi(ix + win, 0, w - 1),
-                     clampi(iy + win, 0, h - 1), false))
-      return false;
-    std::int32_t wt[4];
-    weights(cx - fx, cy - fy, wt);
-    fetch(ix, iy, win, w, h, pj, [&](int x, int y) { return next.at(level, x, y); });
-    for (int y = 0; y < win; ++y) {
-      const std::uint8_t* a = pj + y * side;
-      const std::uint8_t* b = a + side;
-      std::int32_t* o = jval + y * win;
-      for (int x = 0; x < win; ++x)
-        o[x] = descale(a[x] * wt[0] + a[x + 1] * wt[1] + b[x] * wt[2] + b[x + 1] * wt[3], kWeightBits - kGreyFracBits);
-    }
-    return true;
-  };
-
-  std::int32_t jval[kLkMaxWindowPx * kLkMaxWindowPx];
   for (std::size_t i = 0; i < n; ++i) {
     status[i] = 0;
     err[i] = 0;
@@ -303,30 +372,13 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
         if (level == 0) ok = false;
         continue;
       }
+      interpolate_grey(prev, level, win, cx, cy, gpatch, ival);
       std::int32_t wt[4];
       weights(cx - fx, cy - fy, wt);
-      fetch(ix, iy, win, w, h, pi, [&](int x, int y) { return prev.at(level, x, y); });
-      fetch(ix, iy, win, w, h, pdx, [&](int x, int y) { return prev.dx(level, x, y); });
-      fetch(ix, iy, win, w, h, pdy, [&](int x, int y) { return prev.dy(level, x, y); });
+      const std::int16_t* drows[kLkMaxWindowPx + 1];
+      window_rows(ix, iy, win, w, h, 2, [&](int y) { return prev.der_row(level, y); }, dpatch, drows);
       std::int64_t a11 = 0, a12 = 0, a22 = 0;
-      for (int y = 0; y < win; ++y) {
-        const int r0 = y * side, r1 = r0 + side;
-        std::int32_t s11 = 0, s12 = 0, s22 = 0;  // one row: below 2^31 (41 x 4080^2)
-        for (int x = 0; x < win; ++x) {
-          const int o = y * win + x;
-          ival[o] = descale(pi[r0 + x] * wt[0] + pi[r0 + x + 1] * wt[1] + pi[r1 + x] * wt[2] + pi[r1 + x + 1] * wt[3],
-                            kWeightBits - kGreyFracBits);
-          const std::int32_t gx = descale(pdx[r0 + x] * wt[0] + pdx[r0 + x + 1] * wt[1] + pdx[r1 + x] * wt[2] +
-                                              pdx[r1 + x + 1] * wt[3],
-                                          kWeightBits);
-          const std::int32_t gy = descale(pdy[r0 + x] * wt[0] + pdy[r0 + x + 1] * wt[1] + pdy[r1 + x] * wt[2] +
-                                              pdy[r1 + x + 1] * wt[3],
-                                          kWeightBits);
-          ixv[o] = gx, iyv[o] = gy;
-          s11 += gx * gx, s12 += gx * gy, s22 += gy * gy;
-        }
-        a11 += s11, a12 += s12, a22 += s22;
-      }
+      interpolate_gradients(drows, win, wt, ixv, iyv, a11, a12, a22);
       const double A11 = static_cast<double>(a11) * kTensorScale, A12 = static_cast<double>(a12) * kTensorScale,
                    A22 = static_cast<double>(a22) * kTensorScale;
       const double det = A11 * A22 - A12 * A12;
@@ -339,21 +391,12 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
       const double inv_det = 1.0 / det;
       double prev_dx = 0, prev_dy = 0;
       for (int it = 0; it < params.max_iterations; ++it) {
-        if (!next_window(level, qx - hw, qy - hw, jval)) {
+        if (!interpolate_grey(next, level, win, qx - hw, qy - hw, gpatch, jval)) {
           if (level == 0) ok = false;
           break;
         }
         std::int64_t b1 = 0, b2 = 0;
-        for (int y = 0; y < win; ++y) {
-          std::int64_t r1 = 0, r2 = 0;  // |diff x grad| <= 8160 x 4080 per pixel
-          for (int x = 0; x < win; ++x) {
-            const int o = y * win + x;
-            const std::int32_t d = jval[o] - ival[o];
-            r1 += static_cast<std::int64_t>(d * ixv[o]);
-            r2 += static_cast<std::int64_t>(d * iyv[o]);
-          }
-          b1 += r1, b2 += r2;
-        }
+        mismatch_sums(jval, ival, ixv, iyv, win, b1, b2);
         const double B1 = static_cast<double>(b1) * kTensorScale, B2 = static_cast<double>(b2) * kTensorScale;
         const double ddx = (A12 * B2 - A22 * B1) * inv_det, ddy = (A12 * B1 - A11 * B2) * inv_det;
         qx += ddx, qy += ddy;
@@ -371,9 +414,9 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
     if (!ok || !(out[i].x >= 0 && out[i].y >= 0 && out[i].x < static_cast<float>(next.width()) &&
                  out[i].y < static_cast<float>(next.height())))
       continue;
-    // The error at the final position: the previous window of level 0 is the
-    // last one interpolated (level 0 always runs its setup when ok).
-    if (!next_window(0, qx - hw, qy - hw, jval)) continue;
+    // The error at the final position, against level 0's previous window
+    // (the last one interpolated: level 0 always runs its setup when ok).
+    if (!interpolate_grey(next, 0, win, qx - hw, qy - hw, gpatch, jval)) continue;
     std::int64_t sad = 0;
     for (int o = 0; o < win * win; ++o) sad += std::abs(jval[o] - ival[o]);
     err[i] = static_cast<float>(static_cast<double>(sad) / (static_cast<double>(1 << kGreyFracBits) * win * win));

@@ -90,6 +90,13 @@ class LkPyramid {
   std::int16_t dy(int level, int x, int y) const noexcept {
     return der_[static_cast<std::size_t>(level)][2 * static_cast<std::size_t>(y * stride_[static_cast<std::size_t>(level)] + x) + 1];
   }
+  // Row y of `level`: grey levels, and interleaved (dx, dy) pairs.
+  const std::uint8_t* grey_row(int level, int y) const noexcept {
+    return img_[static_cast<std::size_t>(level)].data() + static_cast<std::ptrdiff_t>(y) * stride_[static_cast<std::size_t>(level)];
+  }
+  const std::int16_t* der_row(int level, int y) const noexcept {
+    return der_[static_cast<std::size_t>(level)].data() + 2 * static_cast<std::ptrdiff_t>(y) * stride_[static_cast<std::size_t>(level)];
+  }
   // True when the pixels [x0, x1] x [y0, y1] of `level` (inside the level's
   // image) lie within one built area: with derivatives (`derivatives`) or
   // grey levels only.
