@@ -88,7 +88,7 @@ GreyMutView grey_view(const cv::Mat& m) {
   return {const_cast<std::uint8_t*>(m.ptr<std::uint8_t>(0)), m.cols, m.rows, static_cast<std::ptrdiff_t>(m.step)};
 }
 
-// The pyramids hold up to 6 levels; windows are odd (TrackParams' meaning as OpenCV's).
+// The pyramids hold up to 6 levels; LK windows are odd (lk_flow's windows are centred on a pixel).
 constexpr int kLkMaxLevels = 6;
 // A tracked point's pyramid area: the bounding box of where the points were
 // last seen, grown by this (per-frame motion of an arm in the synth

@@ -11,7 +11,7 @@
 //  - the part is the one in front of hole k: its footprint in the capture
 //    frame is the projection of hole k's faces (the hidden surface lies
 //    exactly behind the occluding pixels). Features are picked automatically
-//    (goodFeaturesToTrack inside that footprint, eroded) and tracked
+//    (Shi-Tomasi corners inside that footprint, eroded) and tracked
 //    BACKWARDS from the capture frame, frame by frame (the features are known
 //    in the capture frame only);
 //  - f = median of the tracked features, d = their motion toward the capture
@@ -132,9 +132,9 @@ struct TrackParams {
   SourceRule rule = SourceRule::Visibility;  // config: core.track.rule
   int max_features = 40;                // per hole, on the occluding part (at most kMaxHoleFeatures)
   int max_border_features = 80;         // per hole, on the body around it (at most kMaxBorderFeatures)
-  double feature_quality = 0.01;        // goodFeaturesToTrack qualityLevel
+  double feature_quality = 0.01;        // corner score relative to the best (goodFeaturesToTrack's qualityLevel)
   double feature_min_distance_px = 4;
-  int window_px = 21;                   // LK window
+  int window_px = 21;                   // LK window (odd; an even value takes the next odd)
   int pyramid_levels = 3;               // LK max level
   float max_track_error = 30.f;         // LK error (mean abs difference) above this = lost
   int footprint_erode_px = 3;           // features at least this far inside the footprint
