@@ -8,6 +8,15 @@
 #include <cmath>
 #include <string>
 
+// GCC's -O2 cost model declines to vectorise loops of a runtime trip count;
+// the integer kernels below ask for its dynamic model (clang vectorises them
+// at -O2 anyway and knows no such attribute).
+#if defined(__GNUC__) && !defined(__clang__)
+#define BOOTHSCAN_LK_VECTORISE [[gnu::optimize("vect-cost-model=dynamic")]]
+#else
+#define BOOTHSCAN_LK_VECTORISE
+#endif
+
 namespace boothscan::core {
 namespace {
 
@@ -77,7 +86,7 @@ void weights(double a, double b, std::int32_t w[4]) noexcept {
 
 }  // namespace
 
-[[gnu::optimize("vect-cost-model=dynamic")]] void bgr_to_grey(ColorView color, cv::Rect roi, GreyMutView grey) noexcept {
+BOOTHSCAN_LK_VECTORISE void bgr_to_grey(ColorView color, cv::Rect roi, GreyMutView grey) noexcept {
   const Box b = Box::of(roi).clipped(std::min(color.width, grey.width), std::min(color.height, grey.height));
   for (int y = b.y0; y <= b.y1; ++y) {
     const Bgr8* c = color.row(y);
@@ -124,7 +133,7 @@ int LkPyramid::grey_area(int width, int height, std::span<const cv::Rect> rois, 
 }
 
 // Integer only: the vectoriser may take its loops (see interpolate_rows).
-[[gnu::optimize("vect-cost-model=dynamic")]] Result<void> LkPyramid::build(GreyView grey, std::span<const cv::Rect> rois,
+BOOTHSCAN_LK_VECTORISE Result<void> LkPyramid::build(GreyView grey, std::span<const cv::Rect> rois,
                                                                             int levels, int window_px) {
   if (grey.width > limits_.max_width || grey.height > limits_.max_height)
     return fail(Errc::LimitExceeded, "lk pyramid: image " + std::to_string(grey.width) + "x" +
@@ -247,10 +256,10 @@ void window_rows(int x0, int y0, int n, int w, int h, int chans, RowOf row_of, T
 constexpr int kPatch = (kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1);
 constexpr int kWin = kLkMaxWindowPx * kLkMaxWindowPx;
 
-// Integer kernels: the vectoriser may take them (GCC's -O2 cost model
-// declines loops of a runtime trip count); integer results do not depend on
-// it. No floating point in here.
-[[gnu::optimize("vect-cost-model=dynamic")]] void interpolate_rows(const std::uint8_t* const* rows, int win,
+// Integer kernels: the vectoriser may take them; integer results do not
+// depend on it. No floating point in here (nor in any BOOTHSCAN_LK_VECTORISE
+// function), so the attribute cannot touch rounding either.
+BOOTHSCAN_LK_VECTORISE void interpolate_rows(const std::uint8_t* const* rows, int win,
                                                                    const std::int32_t* wt, std::int32_t* val) noexcept {
   const std::int32_t w0 = wt[0], w1 = wt[1], w2 = wt[2], w3 = wt[3];
   for (int y = 0; y < win; ++y) {
@@ -265,7 +274,7 @@ constexpr int kWin = kLkMaxWindowPx * kLkMaxWindowPx;
 
 // Sums of (j - i) x gx and (j - i) x gy over the window, one row in int32
 // (below 2^31: 41 x 8160 x 4080).
-[[gnu::optimize("vect-cost-model=dynamic")]] void mismatch_sums(const std::int32_t* jval, const std::int32_t* ival,
+BOOTHSCAN_LK_VECTORISE void mismatch_sums(const std::int32_t* jval, const std::int32_t* ival,
                                                                 const std::int32_t* ixv, const std::int32_t* iyv,
                                                                 int win, std::int64_t& b1, std::int64_t& b2) noexcept {
   b1 = 0, b2 = 0;
@@ -286,7 +295,7 @@ constexpr int kWin = kLkMaxWindowPx * kLkMaxWindowPx;
 
 // Interpolated Scharr derivatives (interleaved rows) of the window and their
 // structure tensor sums (one row in int32: below 2^31, 41 x 4080^2).
-[[gnu::optimize("vect-cost-model=dynamic")]] void interpolate_gradients(const std::int16_t* const* rows, int win,
+BOOTHSCAN_LK_VECTORISE void interpolate_gradients(const std::int16_t* const* rows, int win,
                                                                         const std::int32_t* wt, std::int32_t* ixv,
                                                                         std::int32_t* iyv, std::int64_t& a11,
                                                                         std::int64_t& a12, std::int64_t& a22) noexcept {
