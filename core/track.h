@@ -56,6 +56,8 @@
 // Fixed memory: built once from Limits (max_frames, max_width/height,
 // max_triangles, max_holes); run() allocates nothing in this code. OpenCV
 // allocates inside its morphology; the amount is constant per capture.
+// (Measured: 24 allocations per warm run are still counted as ours, constant,
+// down from 48 with OpenCV's LK; not traced yet.)
 #pragma once
 
 #include <cstdint>
