@@ -65,8 +65,9 @@ class LkPyramid {
   // end; the pixels an LK window of `window_px` reads around them, at every
   // level, are covered here. `grey` is read inside grey_area()'s rectangles
   // only (the rois grown by about 2^levels x window_px / 2).
-  // Errors: LimitExceeded (image, levels or roi count beyond the LkLimits),
-  // InvalidInput (even or too large window, negative levels).
+  // Allocates nothing. Errors: LimitExceeded (image beyond the LkLimits,
+  // levels outside 0..max_levels, more than max_rois non-empty rois),
+  // InvalidInput (window even or outside 3..kLkMaxWindowPx).
   Result<void> build(GreyView grey, std::span<const cv::Rect> rois, int levels, int window_px);
 
   // The level-0 rectangles of `grey` that build() with these arguments reads,
