@@ -23,17 +23,16 @@ double ms_since(Clock::time_point start) {
 
 std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
-// Depth for a silhouette point: the smoothed, rounded contour may sit a pixel
-// off the mask, so take the nearest masked pixel within a few pixels (ring by
-// ring) — the point belongs to the surface it outlines.
+// Depth at a pixel that may sit just off the mask (a silhouette point: the
+// smoothed, rounded contour; a filled vertex over a pixel the filter
+// emptied): the nearest masked pixel within max_radius_px, ring by ring.
 struct BoundaryDepth {
   float depth_mm = 0.f;
   int x = 0, y = 0;  // the pixel it was read at
 };
 
-BoundaryDepth boundary_depth_mm(DepthView masked, int x, int y) {
-  constexpr int kMaxRadius = 3;
-  for (int r = 0; r <= kMaxRadius; ++r) {
+BoundaryDepth boundary_depth_mm(DepthView masked, int x, int y, int max_radius_px = 3) {
+  for (int r = 0; r <= max_radius_px; ++r) {
     BoundaryDepth best;
     for (int dy = -r; dy <= r; ++dy)
       for (int dx = -r; dx <= r; ++dx) {
@@ -128,6 +127,7 @@ struct Reconstructor::Impl {
   Result<ScanModel> run(const CaptureView& capture);
   Result<void> mesh_from_depth(const CaptureView& capture);
   void fill_holes(const Intrinsics& k);
+  int keep_filled_behind_seen_surface(const Intrinsics& k);
   Result<void> recover_texture(const CaptureView& capture);
   void report_regions(const TrackStats& track, const TextureStats& texture);
   MeshTexturing texturing() const { return texturer.texturing(); }
@@ -328,9 +328,40 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   t = Clock::now();
   if (params.smooth.iterations > 0)
     if (auto r = smoother.run(mesh, params.smooth); !r) return std::unexpected(r.error());
+  if (params.fill_holes) stats.filled_vertices_pushed_back = keep_filled_behind_seen_surface(k);
   mesh.update_normals();
   stats.timings[Stage::Smooth] = ms_since(t);
   return {};
+}
+
+// The surface a hole stands for is hidden: it lies behind whatever the
+// camera saw along the same rays (the occluder). Fairing over a narrow
+// occluder, and smoothing after it, can bulge a patch forward through the
+// occluder (measured: 2 of both-arms' 81 filled vertices 2-3 cm in front of
+// what the camera saw, at 640x480), so such vertices go back along their ray
+// to the seen depth plus a margin that covers the sensor noise. The
+// projection, and so the UVs, stay.
+int Reconstructor::Impl::keep_filled_behind_seen_surface(const Intrinsics& k) {
+  const double margin_m = params.fill.min_behind_seen_mm * 1e-3;
+  if (!(margin_m > 0)) return 0;
+  const DepthView seen = masked.view();
+  int moved = 0;
+  for (auto v : mesh.vertices()) {
+    if (mesh.status(v).deleted() || mesh.data(v).kind != VertexKind::Filled) continue;
+    const Mesh::Point p = mesh.point(v);
+    if (!(p[2] > 0)) continue;
+    const auto [u, w] = k.nearest_pixel(p[0], p[1], p[2]);
+    if (u < 0 || w < 0 || u >= seen.width || w >= seen.height) continue;
+    // A pixel the filter emptied (an edge, a flying pixel) still saw
+    // something: the nearest of its neighbours stands in for it.
+    const float d_mm = boundary_depth_mm(seen, u, w, 1).depth_mm;
+    if (d_mm == 0.f) continue;
+    const double z_min = d_mm * 1e-3 + margin_m;
+    if (p[2] >= z_min) continue;
+    mesh.set_point(v, p * (z_min / p[2]));
+    ++moved;
+  }
+  return moved;
 }
 
 void Reconstructor::Impl::fill_holes(const Intrinsics& k) {

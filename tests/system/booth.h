@@ -71,6 +71,18 @@ inline std::string read_file(const fs::path& p) {
   return s.str();
 }
 
+// False under ThreadSanitizer: libtbb and OpenCV are not instrumented, so
+// TSan cannot see their synchronisation and reports OpenCV's own buffers
+// handed between TBB workers as races. The programs the tests start then run
+// OpenCV on the calling thread (daemon.reconstruct_threads = 0, --threads 0).
+#if defined(__SANITIZE_THREAD__)
+inline constexpr bool kOpenCvPoolAllowed = false;
+#else
+inline constexpr bool kOpenCvPoolAllowed = true;
+#endif
+// Arguments for a `boothscan reconstruct` a test runs through a shell.
+inline constexpr const char* kReconstructThreadArgs = kOpenCvPoolAllowed ? "" : " --threads 0";
+
 class Booth {
  public:
   explicit Booth(Keys extra = Keys{}) : dir_("daemon") {
@@ -106,6 +118,9 @@ class Booth {
     keys["ring.warn_age_ms"] = "5000";
     keys["ring.max_age_ms"] = "10000";
 #endif
+    // With the reconstruction on the worker thread alone, every thread TSan
+    // watches is one of ours (kOpenCvPoolAllowed).
+    if (!kOpenCvPoolAllowed) keys["daemon.reconstruct_threads"] = "0";
     for (auto& [k, v] : extra) keys[k] = v;
     // A test may move the scans elsewhere (e.g. onto a tiny filesystem).
     const std::string& scans = keys["storage.scans_dir"];
@@ -346,7 +361,7 @@ inline json capture_wait(Booth& b) {
   const auto end = Clock::now() + kScanTimeout;
   for (;;) {
     json r = b.request(R"({"cmd":"capture","wait":true})", kScanTimeout);
-    if (r.value("error", "") != "not_ready" || Clock::now() > end) return r;
+    if (!r.is_object() || r.value("error", "") != "not_ready" || Clock::now() > end) return r;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
 }
