@@ -9,7 +9,7 @@
 #      their spinning and scheduling to the count, and one thread makes the
 #      two counts comparable)
 #   3. the start-up alone (boothscan reconstruct --help), to subtract
-#   4. the two scans' model.obj and scan.json counts compared (arm64 = x86-64)
+#   4. every file the two scans wrote but scan.json compared (arm64 = x86-64)
 # Usage: tools/insn_count.sh HOST_BUILD ARM64_BUILD
 # Needs qemu-user (the dynamically linked qemu; the static one loads no plugins).
 set -euo pipefail
@@ -48,9 +48,14 @@ printf 'insn: %-8s %15s total %15s start-up %15s reconstruct\n' arm64 "$arm_tota
 printf 'insn: %-8s %15s total %15s start-up %15s reconstruct\n' x86-64 "$x86_total" "$x86_base" $((x86_total - x86_base))
 printf 'insn: (qemu-aarch64 took %.1f s of wall time: emulation, not a measure of anything)\n' "$arm_s"
 
+# Every file the scan wrote must be the same bytes, scan.json aside (it
+# carries stage times).
 same=1
-for f in model.obj model.mtl; do
+files=$(cd "$tmp/out-arm64" && ls | grep -v '^scan\.json$')
+[ "$files" = "$(cd "$tmp/out-x86" && ls | grep -v '^scan\.json$')" ] ||
+  { echo "insn: the two scans wrote different files" >&2; same=0; }
+for f in $files; do
   cmp -s "$tmp/out-arm64/$f" "$tmp/out-x86/$f" || { echo "insn: $f differs between arm64 and x86-64" >&2; same=0; }
 done
-if [ "$same" -eq 1 ]; then echo "insn: model.obj and model.mtl identical on arm64 and x86-64"; fi
+if [ "$same" -eq 1 ]; then echo "insn: identical on arm64 and x86-64:" $files; fi
 [ "$same" -eq 1 ]
