@@ -108,10 +108,12 @@ endif
 
 # OpenCV is the one library not taken from pkg-config: opencv4.pc lives in
 # libopencv-dev, which pulls ~250 packages (GDAL, VTK, ...) and has no arm64
-# build that installs beside the host's. We use three modules only, from their
+# build that installs beside the host's. The product uses two modules, from their
 # own -dev packages; -isystem keeps their C++23 deprecation warnings out of ours.
+# A third, video, is linked into the unit tests only: its pyramidal
+# Lucas-Kanade is the reference core/lk_flow's tests compare against.
 OPENCV_CFLAGS := -isystem /usr/include/opencv4
-OPENCV_LIBS := -lopencv_video -lopencv_imgproc -lopencv_core
+OPENCV_LIBS := -lopencv_imgproc -lopencv_core
 
 # OpenMesh's arm64 runtime package has no .so link; name the file.
 ifneq ($(CROSS_COMPILE),)
@@ -264,6 +266,7 @@ $(BUILD)/tests/quality_tests: $(call obj,$(QUALITY_SRC) $(TEST_SUPPORT_SRC)) $(A
 # tinyobjloader (libtinyobjloader-dev, in DEB_TEST) and `assimp info`
 # (assimp-utils).
 $(BUILD)/tests/integration_tests: LINK_LIBS += $(call pkg_libs,tinyobjloader)
+$(BUILD)/tests/unit_tests: LINK_LIBS += -lopencv_video
 # --- end texture recovery
 
 quality: $(TEST_QUALITY)

@@ -1,5 +1,6 @@
 #include "core/vertex_split.h"
 
+#include <algorithm>
 #include <string>
 
 namespace boothscan::core {
@@ -56,7 +57,16 @@ Result<VertexSplitStats> VertexSplitter::run(Mesh& mesh) {
           fits = false;
           break;
         }
-        fan_.push_back(mesh.face_handle(mesh.opposite_halfedge_handle(g)));
+        // A face met twice, or one an earlier move deleted, means the walk is
+        // not on one fan any more (found by fuzzing: after a move, a halfedge
+        // at a vertex that was still non-manifold named a deleted face, and
+        // OpenMesh aborts on deleting it again). Such a vertex is left as it is.
+        const Mesh::FaceHandle f = mesh.face_handle(mesh.opposite_halfedge_handle(g));
+        if (!f.is_valid() || mesh.status(f).deleted() || std::find(fan_.begin(), fan_.end(), f) != fan_.end()) {
+          fits = false;
+          break;
+        }
+        fan_.push_back(f);
       }
       if (!fits || fan_.empty() || mesh.n_vertices() + 1 > max_vertices_ ||
           mesh.n_faces() + fan_.size() > max_faces_) {

@@ -35,7 +35,8 @@ namespace boothscan::core {
 struct VertexSplitStats {
   int vertices_split = 0;  // non-manifold vertices found and split
   int copies_added = 0;    // new vertices (one per extra fan)
-  int left = 0;            // non-manifold vertices not split: no reserved room (or a face refused)
+  int left = 0;            // non-manifold vertices not split: no reserved room, a face refused,
+                           // or a fan walk that met a deleted face (see the .cpp)
 };
 
 class VertexSplitter {

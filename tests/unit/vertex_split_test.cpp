@@ -146,6 +146,26 @@ TEST(VertexSplit, LeavesAManifoldMeshAsItIs) {
   EXPECT_EQ(b.mesh.n_faces(), faces) << "no face deleted and added again";
 }
 
+// The state the reconstruction fuzzer reached (tests/fuzz/corpus/reconstruct/
+// vertex-split-met-a-deleted-face, in its clang build): halfedges at a
+// non-manifold vertex naming faces already deleted. Made here directly, by
+// marking faces deleted without unlinking them. OpenMesh aborts on deleting
+// a deleted face; the splitter must leave the vertex and say so.
+TEST(VertexSplit, LeavesAVertexWhoseFanNamesADeletedFace) {
+  Bowtie b = make_bowtie(2, 2);
+  for (auto f : b.mesh.faces()) b.mesh.status(f).set_deleted(true);
+  ASSERT_FALSE(b.mesh.is_manifold(b.centre));
+  const std::size_t vertices = b.mesh.n_vertices(), faces = b.mesh.n_faces();
+  VertexSplitter splitter(split_limits());
+  auto stats = splitter.run(b.mesh);
+  ASSERT_TRUE(stats) << stats.error().message;
+  EXPECT_EQ(stats->vertices_split, 1);
+  EXPECT_EQ(stats->copies_added, 0);
+  EXPECT_EQ(stats->left, 1);
+  EXPECT_EQ(b.mesh.n_vertices(), vertices) << "no copy made for a fan that was not moved";
+  EXPECT_EQ(b.mesh.n_faces(), faces);
+}
+
 TEST(VertexSplit, CountsWhatItCannotSplitWhenTheReservedRoomIsUsedUp) {
   Limits tiny = split_limits();
   tiny.max_samples = 3;  // capacity: fewer vertices than the bowtie already has
