@@ -23,6 +23,7 @@ namespace {
 constexpr int kWeightBits = 14;           // bilinear weights sum to 2^14
 constexpr int kGreyFracBits = 5;          // interpolated grey levels keep 5 fractional bits
 constexpr double kTensorScale = 1.0 / (1 << 20);  // OpenCV's FLT_SCALE: A and b in these units
+constexpr int kLevelCap = 12;             // highest level any pyramid may have (2^12 px per pixel)
 
 int clampi(int v, int lo, int hi) noexcept { return v < lo ? lo : (v > hi ? hi : v); }
 
@@ -99,12 +100,12 @@ BOOTHSCAN_LK_VECTORISE void bgr_to_grey(ColorView color, cv::Rect roi, GreyMutVi
 LkPyramid::LkPyramid(const LkLimits& limits) : limits_(limits) {
   limits_.max_width = std::max(1, limits.max_width);
   limits_.max_height = std::max(1, limits.max_height);
-  limits_.max_levels = std::clamp(limits.max_levels, 0, 12);
+  limits_.max_levels = std::clamp(limits.max_levels, 0, kLevelCap);
   limits_.max_rois = std::max(1, limits.max_rois);
   const std::size_t n = static_cast<std::size_t>(limits_.max_levels) + 1;
   w_.assign(n, 0), h_.assign(n, 0), stride_.assign(n, 0);
   img_.resize(n), der_.resize(n);
-  int ws[13], hs[13];
+  int ws[kLevelCap + 1], hs[kLevelCap + 1];
   level_sizes(limits_.max_width, limits_.max_height, limits_.max_levels, ws, hs);
   for (std::size_t l = 0; l < n; ++l) {
     stride_[l] = ws[l];
@@ -119,13 +120,13 @@ LkPyramid::LkPyramid(const LkLimits& limits) : limits_(limits) {
 
 int LkPyramid::grey_area(int width, int height, std::span<const cv::Rect> rois, int levels, int window_px,
                          std::span<cv::Rect> out) noexcept {
-  if (width <= 0 || height <= 0 || levels < 0 || levels > 12) return 0;
-  int ws[13], hs[13];
+  if (width <= 0 || height <= 0 || levels < 0 || levels > kLevelCap) return 0;
+  int ws[kLevelCap + 1], hs[kLevelCap + 1];
   level_sizes(width, height, levels, ws, hs);
   int n = 0;
   for (const cv::Rect& roi : rois) {
     if (Box::of(roi).clipped(width, height).empty() || static_cast<std::size_t>(n) >= out.size()) continue;
-    Box grey[13], der[13];
+    Box grey[kLevelCap + 1], der[kLevelCap + 1];
     roi_boxes(roi, levels, window_px, ws, hs, grey, der);
     out[static_cast<std::size_t>(n++)] = grey[0].rect();
   }
@@ -148,7 +149,7 @@ BOOTHSCAN_LK_VECTORISE Result<void> LkPyramid::build(GreyView grey, std::span<co
   window_px_ = window_px;
   n_rois_ = 0;
   if (grey.empty()) return {};
-  int ws[13], hs[13];
+  int ws[kLevelCap + 1], hs[kLevelCap + 1];
   level_sizes(grey.width, grey.height, levels, ws, hs);
   for (int l = 0; l <= levels; ++l) w_[static_cast<std::size_t>(l)] = ws[l], h_[static_cast<std::size_t>(l)] = hs[l];
   const std::size_t mr = static_cast<std::size_t>(limits_.max_rois);
@@ -157,7 +158,7 @@ BOOTHSCAN_LK_VECTORISE Result<void> LkPyramid::build(GreyView grey, std::span<co
     if (n_rois_ >= limits_.max_rois)
       return fail(Errc::LimitExceeded, "lk pyramid: more than " + std::to_string(limits_.max_rois) +
                                            " regions (core.limits.max_holes)");
-    Box gb[13], db[13];
+    Box gb[kLevelCap + 1], db[kLevelCap + 1];
     roi_boxes(roi, levels, window_px, ws, hs, gb, db);
     const std::size_t r = static_cast<std::size_t>(n_rois_++);
     for (int l = 0; l <= levels; ++l) {
@@ -318,24 +319,44 @@ BOOTHSCAN_LK_VECTORISE void interpolate_gradients(const std::int16_t* const* row
   }
 }
 
-// Interpolated grey levels (5 fractional bits) of a window with corner
-// (cx, cy) at `level` of `pyr`; false when it is outside the image or the
-// built areas.
-bool interpolate_grey(const LkPyramid& pyr, int level, int win, double cx, double cy, std::uint8_t* patch,
-                      std::int32_t* val) noexcept {
+// Where a window with corner (cx, cy) lies at one level: its integer corner
+// and bilinear weights. `placed` is false when the window is outside the
+// image or the built areas (grey levels, or derivatives too).
+struct WindowAt {
+  int ix = 0, iy = 0;
+  std::int32_t wt[4] = {};
+  bool placed = false;
+};
+WindowAt place_window(const LkPyramid& pyr, int level, int win, double cx, double cy, bool derivatives) noexcept {
+  WindowAt at;
   const int w = pyr.width(level), h = pyr.height(level);
   const double fx = std::floor(cx), fy = std::floor(cy);
-  if (!(fx > -win - 1.0 && fy > -win - 1.0 && fx < w && fy < h)) return false;
-  const int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
-  if (!pyr.covers(level, clampi(ix, 0, w - 1), clampi(iy, 0, h - 1), clampi(ix + win, 0, w - 1),
-                  clampi(iy + win, 0, h - 1), false))
-    return false;
-  std::int32_t wt[4];
-  weights(cx - fx, cy - fy, wt);
+  if (!(fx > -win - 1.0 && fy > -win - 1.0 && fx < w && fy < h)) return at;
+  at.ix = static_cast<int>(fx), at.iy = static_cast<int>(fy);
+  if (!pyr.covers(level, clampi(at.ix, 0, w - 1), clampi(at.iy, 0, h - 1), clampi(at.ix + win, 0, w - 1),
+                  clampi(at.iy + win, 0, h - 1), derivatives))
+    return at;
+  weights(cx - fx, cy - fy, at.wt);
+  at.placed = true;
+  return at;
+}
+
+// Interpolated grey levels (5 fractional bits) of a placed window.
+void interpolate_grey(const LkPyramid& pyr, int level, int win, const WindowAt& at, std::uint8_t* patch,
+                      std::int32_t* val) noexcept {
   const std::uint8_t* rows[kLkMaxWindowPx + 1];
-  window_rows(ix, iy, win, w, h, 1, [&](int y) { return pyr.grey_row(level, y); }, patch, rows);
-  interpolate_rows(rows, win, wt, val);
-  return true;
+  window_rows(at.ix, at.iy, win, pyr.width(level), pyr.height(level), 1,
+              [&](int y) { return pyr.grey_row(level, y); }, patch, rows);
+  interpolate_rows(rows, win, at.wt, val);
+}
+
+// The same for a window of `next` with corner (cx, cy); false when it is
+// outside the image or the built areas.
+bool interpolate_grey(const LkPyramid& pyr, int level, int win, double cx, double cy, std::uint8_t* patch,
+                      std::int32_t* val) noexcept {
+  const WindowAt at = place_window(pyr, level, win, cx, cy, false);
+  if (at.placed) interpolate_grey(pyr, level, win, at, patch, val);
+  return at.placed;
 }
 
 }  // namespace
@@ -368,26 +389,18 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
       const double s = 1.0 / static_cast<double>(1 << level);
       if (level == max_level) qx = px * s, qy = py * s;
       else qx *= 2, qy *= 2;
-      const int w = prev.width(level), h = prev.height(level);
-      const double cx = px * s - hw, cy = py * s - hw;
-      const double fx = std::floor(cx), fy = std::floor(cy);
-      if (!(fx > -win - 1.0 && fy > -win - 1.0 && fx < w && fy < h)) {
+      // The previous image's window: derivatives are built inside its grey area.
+      const WindowAt at = place_window(prev, level, win, px * s - hw, py * s - hw, true);
+      if (!at.placed) {
         if (level == 0) ok = false;
         continue;
       }
-      const int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
-      if (!prev.covers(level, clampi(ix, 0, w - 1), clampi(iy, 0, h - 1), clampi(ix + win, 0, w - 1),
-                       clampi(iy + win, 0, h - 1), true)) {
-        if (level == 0) ok = false;
-        continue;
-      }
-      interpolate_grey(prev, level, win, cx, cy, gpatch, ival);
-      std::int32_t wt[4];
-      weights(cx - fx, cy - fy, wt);
+      interpolate_grey(prev, level, win, at, gpatch, ival);
       const std::int16_t* drows[kLkMaxWindowPx + 1];
-      window_rows(ix, iy, win, w, h, 2, [&](int y) { return prev.der_row(level, y); }, dpatch, drows);
+      window_rows(at.ix, at.iy, win, prev.width(level), prev.height(level), 2,
+                  [&](int y) { return prev.der_row(level, y); }, dpatch, drows);
       std::int64_t a11 = 0, a12 = 0, a22 = 0;
-      interpolate_gradients(drows, win, wt, ixv, iyv, a11, a12, a22);
+      interpolate_gradients(drows, win, at.wt, ixv, iyv, a11, a12, a22);
       const double A11 = static_cast<double>(a11) * kTensorScale, A12 = static_cast<double>(a12) * kTensorScale,
                    A22 = static_cast<double>(a22) * kTensorScale;
       const double det = A11 * A22 - A12 * A12;

@@ -130,23 +130,19 @@ void expect_accurate(const Tracked& t, const std::vector<cv::Point2f>& pts, Moti
   std::printf("%s: mean error %.4f px (max %.4f), OpenCV %.4f px\n", what, ours_mean, ours_max, cv_mean);
 }
 
-TEST(LkFlow, TracksASubPixelShiftWithinFiveHundredthsOfAPixel) {
-  const double tx = 3.37, ty = -1.81;
+// The 320x240 scene shifted by (tx, ty), tracked from a grid of points
+// (`margin`, `step`: see grid()).
+void expect_tracks_shift(double tx, double ty, int margin, int step, const char* what) {
   const Grey a = render(320, 240, [](int x, int y, double& sx, double& sy) { sx = x, sy = y; });
   const Grey b = render(320, 240, [&](int x, int y, double& sx, double& sy) { sx = x - tx, sy = y - ty; });
-  const auto pts = grid(320, 240, 24, 23);
+  const auto pts = grid(320, 240, margin, step);
   const Tracked t = track_both(a, b, pts);
-  expect_accurate(t, pts, [&](double x, double y, double& ox, double& oy) { ox = x + tx, oy = y + ty; }, "shift");
+  expect_accurate(t, pts, [&](double x, double y, double& ox, double& oy) { ox = x + tx, oy = y + ty; }, what);
 }
 
-TEST(LkFlow, TracksALargeShiftThroughThePyramid) {
-  const double tx = -17.6, ty = 12.2;
-  const Grey a = render(320, 240, [](int x, int y, double& sx, double& sy) { sx = x, sy = y; });
-  const Grey b = render(320, 240, [&](int x, int y, double& sx, double& sy) { sx = x - tx, sy = y - ty; });
-  const auto pts = grid(320, 240, 40, 31);
-  const Tracked t = track_both(a, b, pts);
-  expect_accurate(t, pts, [&](double x, double y, double& ox, double& oy) { ox = x + tx, oy = y + ty; }, "large shift");
-}
+TEST(LkFlow, TracksASubPixelShiftWithinFiveHundredthsOfAPixel) { expect_tracks_shift(3.37, -1.81, 24, 23, "shift"); }
+
+TEST(LkFlow, TracksALargeShiftThroughThePyramid) { expect_tracks_shift(-17.6, 12.2, 40, 31, "large shift"); }
 
 TEST(LkFlow, TracksASmallRotation) {
   const double ang = 0.005, c = std::cos(ang), s = std::sin(ang), cx = 160, cy = 120;
