@@ -227,8 +227,10 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     const int r = p.close_px / 2;
     if (r > 0) {
       make_disc(kernel_, p.close_px);
+      // Isolated: `valid` views a buffer of the largest size, and beyond the
+      // view it holds what a larger capture left.
       cv::morphologyEx(valid, closed, cv::MORPH_CLOSE, kernel_(cv::Rect(0, 0, p.close_px, p.close_px)),
-                       cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+                       cv::Point(-1, -1), 1, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED, cv::Scalar(0));
       mark_outside(valid, outside, stack_);
     }
 

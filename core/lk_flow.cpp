@@ -10,8 +10,14 @@
 
 // GCC's -O2 cost model declines to vectorise loops of a runtime trip count;
 // the integer kernels below ask for its dynamic model (clang vectorises them
-// at -O2 anyway and knows no such attribute).
-#if defined(__GNUC__) && !defined(__clang__)
+// at -O2 anyway and knows no such attribute). On x86-64 they are also built
+// for AVX2 and chosen when the processor has it: the baseline (SSE2) has no
+// 32-bit multiply, and the kernels are mostly that. arm64's NEON has it.
+// Not under AddressSanitizer: GCC 12's ifunc resolvers crash at start-up in
+// -fPIC builds with -fsanitize=address,undefined.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define BOOTHSCAN_LK_VECTORISE [[gnu::optimize("vect-cost-model=dynamic"), gnu::target_clones("avx2", "default")]]
+#elif defined(__GNUC__) && !defined(__clang__)
 #define BOOTHSCAN_LK_VECTORISE [[gnu::optimize("vect-cost-model=dynamic")]]
 #else
 #define BOOTHSCAN_LK_VECTORISE
@@ -104,14 +110,15 @@ LkPyramid::LkPyramid(const LkLimits& limits) : limits_(limits) {
   limits_.max_rois = std::max(1, limits.max_rois);
   const std::size_t n = static_cast<std::size_t>(limits_.max_levels) + 1;
   w_.assign(n, 0), h_.assign(n, 0), stride_.assign(n, 0);
-  img_.resize(n), der_.resize(n);
+  img_.resize(n), dx_.resize(n), dy_.resize(n);
   int ws[kLevelCap + 1], hs[kLevelCap + 1];
   level_sizes(limits_.max_width, limits_.max_height, limits_.max_levels, ws, hs);
   for (std::size_t l = 0; l < n; ++l) {
     stride_[l] = ws[l];
     const std::size_t px = static_cast<std::size_t>(ws[l]) * static_cast<std::size_t>(hs[l]);
     img_[l].assign(px, 0);
-    der_[l].assign(2 * px, 0);
+    dx_[l].assign(px, 0);
+    dy_[l].assign(px, 0);
   }
   grey_rect_.assign(n * static_cast<std::size_t>(limits_.max_rois), cv::Rect());
   der_rect_.assign(n * static_cast<std::size_t>(limits_.max_rois), cv::Rect());
@@ -190,33 +197,49 @@ BOOTHSCAN_LK_VECTORISE Result<void> LkPyramid::build(GreyView grey, std::span<co
         const std::uint8_t* r4 = src + clampi(2 * y + 2, 0, sh - 1) * sst;
         for (int x = sx0; x <= sx1; ++x) row[x] = r0[x] + 4 * (r1[x] + r3[x]) + 6 * r2[x] + r4[x];
         std::uint8_t* out = dst + y * dst_st;
-        for (int x = b.x0; x <= b.x1; ++x) {
+        auto edge = [&](int x) {
           const int c = 2 * x;
           const std::int32_t s = row[clampi(c - 2, 0, sw - 1)] + 4 * (row[clampi(c - 1, 0, sw - 1)] + row[clampi(c + 1, 0, sw - 1)]) +
                                  6 * row[clampi(c, 0, sw - 1)] + row[clampi(c + 2, 0, sw - 1)];
-          out[x] = static_cast<std::uint8_t>((s + 128) >> 8);
+          return static_cast<std::uint8_t>((s + 128) >> 8);
+        };
+        // Pixels whose five taps lie inside the level need no clamping (and
+        // so vectorise); only the level's first and last replicate its edge.
+        const int xi0 = std::max(b.x0, 1), xi1 = std::min(b.x1, (sw - 3) / 2);
+        int x = b.x0;
+        for (; x <= b.x1 && x < xi0; ++x) out[x] = edge(x);
+        for (; x <= xi1; ++x) {
+          const std::int32_t* q = row + 2 * x;
+          out[x] = static_cast<std::uint8_t>((q[-2] + 4 * (q[-1] + q[1]) + 6 * q[0] + q[2] + 128) >> 8);
         }
+        for (; x <= b.x1; ++x) out[x] = edge(x);
       }
     }
     // Scharr derivatives (|d| <= 16 x 255: int16).
     for (int l = 0; l <= levels; ++l) {
       const std::size_t lu = static_cast<std::size_t>(l);
       const std::uint8_t* img = img_[lu].data();
-      std::int16_t* der = der_[lu].data();
       const int st = stride_[lu], w = ws[l], h = hs[l];
       const Box& b = db[l];
       for (int y = b.y0; y <= b.y1; ++y) {
         const std::uint8_t* ra = img + clampi(y - 1, 0, h - 1) * st;
         const std::uint8_t* rb = img + y * st;
         const std::uint8_t* rc = img + clampi(y + 1, 0, h - 1) * st;
-        std::int16_t* out = der + 2 * y * st;
-        for (int x = b.x0; x <= b.x1; ++x) {
+        std::int16_t* ox = dx_[lu].data() + y * st;
+        std::int16_t* oy = dy_[lu].data() + y * st;
+        auto edge = [&](int x) {
           const int xm = clampi(x - 1, 0, w - 1), xp = clampi(x + 1, 0, w - 1);
-          const int gx = 3 * (ra[xp] - ra[xm] + rc[xp] - rc[xm]) + 10 * (rb[xp] - rb[xm]);
-          const int gy = 3 * (rc[xm] - ra[xm] + rc[xp] - ra[xp]) + 10 * (rc[x] - ra[x]);
-          out[2 * x] = static_cast<std::int16_t>(gx);
-          out[2 * x + 1] = static_cast<std::int16_t>(gy);
+          ox[x] = static_cast<std::int16_t>(3 * (ra[xp] - ra[xm] + rc[xp] - rc[xm]) + 10 * (rb[xp] - rb[xm]));
+          oy[x] = static_cast<std::int16_t>(3 * (rc[xm] - ra[xm] + rc[xp] - ra[xp]) + 10 * (rc[x] - ra[x]));
+        };
+        const int xi0 = std::max(b.x0, 1), xi1 = std::min(b.x1, w - 2);
+        int x = b.x0;
+        for (; x <= b.x1 && x < xi0; ++x) edge(x);
+        for (; x <= xi1; ++x) {
+          ox[x] = static_cast<std::int16_t>(3 * (ra[x + 1] - ra[x - 1] + rc[x + 1] - rc[x - 1]) + 10 * (rb[x + 1] - rb[x - 1]));
+          oy[x] = static_cast<std::int16_t>(3 * (rc[x - 1] - ra[x - 1] + rc[x + 1] - ra[x + 1]) + 10 * (rc[x] - ra[x]));
         }
+        for (; x <= b.x1; ++x) edge(x);
       }
     }
   }
@@ -234,89 +257,89 @@ bool LkPyramid::covers(int level, int x0, int y0, int x1, int y1, bool derivativ
 
 namespace {
 
-// Rows of an (n+1) x (n+1) window from (x0, y0) of a level: pointers into the
-// level where the window lies inside the image, else into `patch`, filled
-// with the image's edge replicated. `chans` values per pixel.
+// A window's (n+1) x (n+1) pixels from (x0, y0) of a level, copied row after
+// row into `patch` (row stride n + 1), the image's edge replicated where the
+// window leaves the image. Why copy a window that lies inside: contiguous
+// rows let the kernels below run over the whole window as one flat array
+// (output o reads patch[o], [o + 1], [o + n + 1], [o + n + 2]), which the
+// compiler vectorises without a scalar tail on every row. Output column n of
+// each row is outside the window: the kernels give it no weight. The flat
+// read ends one element past the patch: that element is set to 0.
 template <class T, class RowOf>
-void window_rows(int x0, int y0, int n, int w, int h, int chans, RowOf row_of, T* patch, const T** rows) noexcept {
-  if (x0 >= 0 && y0 >= 0 && x0 + n <= w - 1 && y0 + n <= h - 1) {
-    for (int j = 0; j <= n; ++j) rows[j] = row_of(y0 + j) + chans * x0;
-    return;
-  }
+void gather_window(int x0, int y0, int n, int w, int h, RowOf row_of, T* patch) noexcept {
+  const int p = n + 1;
+  const bool inside_x = x0 >= 0 && x0 + n <= w - 1;
   int cols[kLkMaxWindowPx + 1];
-  for (int i = 0; i <= n; ++i) cols[i] = clampi(x0 + i, 0, w - 1);
-  for (int j = 0; j <= n; ++j) {
+  if (!inside_x)
+    for (int i = 0; i < p; ++i) cols[i] = clampi(x0 + i, 0, w - 1);
+  for (int j = 0; j < p; ++j) {
     const T* src = row_of(clampi(y0 + j, 0, h - 1));
-    T* out = patch + j * (n + 1) * chans;
-    for (int i = 0; i <= n; ++i)
-      for (int c = 0; c < chans; ++c) out[i * chans + c] = src[cols[i] * chans + c];
-    rows[j] = out;
+    T* out = patch + j * p;
+    if (inside_x) std::copy(src + x0, src + x0 + p, out);
+    else
+      for (int i = 0; i < p; ++i) out[i] = src[cols[i]];
   }
+  patch[p * p] = 0;
 }
 
-constexpr int kPatch = (kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1);
-constexpr int kWin = kLkMaxWindowPx * kLkMaxWindowPx;
+constexpr int kPatch = (kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1) + 1;
 
 // Integer kernels: the vectoriser may take them; integer results do not
 // depend on it. No floating point in here (nor in any BOOTHSCAN_LK_VECTORISE
-// function), so the attribute cannot touch rounding either.
-BOOTHSCAN_LK_VECTORISE void interpolate_rows(const std::uint8_t* const* rows, int win,
-                                                                   const std::int32_t* wt, std::int32_t* val) noexcept {
+// function), so the attribute cannot touch rounding either. `count` = win x
+// (win + 1) values at row stride `stride` = win + 1. Window values are int16:
+// grey levels with 5 fractional bits are below 2^13, Scharr derivatives at
+// most 16 x 255 in magnitude.
+
+// Bilinear grey levels with 5 fractional bits.
+BOOTHSCAN_LK_VECTORISE void interpolate_grey(const std::uint8_t* p, int stride, int count, const std::int32_t* wt,
+                                             std::int16_t* val) noexcept {
   const std::int32_t w0 = wt[0], w1 = wt[1], w2 = wt[2], w3 = wt[3];
-  for (int y = 0; y < win; ++y) {
-    const std::uint8_t* a = rows[y];
-    const std::uint8_t* b = rows[y + 1];
-    std::int32_t* o = val + y * win;
-    for (int x = 0; x < win; ++x)
-      o[x] = (a[x] * w0 + a[x + 1] * w1 + b[x] * w2 + b[x + 1] * w3 + (1 << (kWeightBits - kGreyFracBits - 1))) >>
-             (kWeightBits - kGreyFracBits);
-  }
+  constexpr int shift = kWeightBits - kGreyFracBits;
+  for (int o = 0; o < count; ++o)
+    val[o] = static_cast<std::int16_t>(
+        (p[o] * w0 + p[o + 1] * w1 + p[o + stride] * w2 + p[o + stride + 1] * w3 + (1 << (shift - 1))) >> shift);
 }
 
-// Sums of (j - i) x gx and (j - i) x gy over the window, one row in int32
-// (below 2^31: 41 x 8160 x 4080).
-BOOTHSCAN_LK_VECTORISE void mismatch_sums(const std::int32_t* jval, const std::int32_t* ival,
-                                                                const std::int32_t* ixv, const std::int32_t* iyv,
-                                                                int win, std::int64_t& b1, std::int64_t& b2) noexcept {
-  b1 = 0, b2 = 0;
-  for (int y = 0; y < win; ++y) {
-    const std::int32_t* jv = jval + y * win;
-    const std::int32_t* iv = ival + y * win;
-    const std::int32_t* gx = ixv + y * win;
-    const std::int32_t* gy = iyv + y * win;
-    std::int32_t r1 = 0, r2 = 0;
-    for (int x = 0; x < win; ++x) {
-      const std::int32_t d = jv[x] - iv[x];
-      r1 += d * gx[x];
-      r2 += d * gy[x];
-    }
-    b1 += r1, b2 += r2;
-  }
-}
-
-// Interpolated Scharr derivatives (interleaved rows) of the window and their
-// structure tensor sums (one row in int32: below 2^31, 41 x 4080^2).
-BOOTHSCAN_LK_VECTORISE void interpolate_gradients(const std::int16_t* const* rows, int win,
-                                                                        const std::int32_t* wt, std::int32_t* ixv,
-                                                                        std::int32_t* iyv, std::int64_t& a11,
-                                                                        std::int64_t& a12, std::int64_t& a22) noexcept {
+// Bilinear Scharr derivatives, rounded to integers; the column outside the
+// window set to 0, so that it adds nothing to the sums below.
+BOOTHSCAN_LK_VECTORISE void interpolate_derivative(const std::int16_t* p, int stride, int count,
+                                                   const std::int32_t* wt, std::int16_t* val) noexcept {
   const std::int32_t w0 = wt[0], w1 = wt[1], w2 = wt[2], w3 = wt[3];
   constexpr std::int32_t half = 1 << (kWeightBits - 1);
-  for (int y = 0; y < win; ++y) {
-    const std::int16_t* a = rows[y];
-    const std::int16_t* b = rows[y + 1];
-    std::int32_t* ox = ixv + y * win;
-    std::int32_t* oy = iyv + y * win;
-    std::int32_t s11 = 0, s12 = 0, s22 = 0;
-    for (int x = 0; x < win; ++x) {
-      const std::int32_t gx = (a[2 * x] * w0 + a[2 * x + 2] * w1 + b[2 * x] * w2 + b[2 * x + 2] * w3 + half) >> kWeightBits;
-      const std::int32_t gy =
-          (a[2 * x + 1] * w0 + a[2 * x + 3] * w1 + b[2 * x + 1] * w2 + b[2 * x + 3] * w3 + half) >> kWeightBits;
-      ox[x] = gx, oy[x] = gy;
-      s11 += gx * gx, s12 += gx * gy, s22 += gy * gy;
-    }
-    a11 += s11, a12 += s12, a22 += s22;
+  for (int o = 0; o < count; ++o)
+    val[o] = static_cast<std::int16_t>(
+        (p[o] * w0 + p[o + 1] * w1 + p[o + stride] * w2 + p[o + stride + 1] * w3 + half) >> kWeightBits);
+  for (int o = stride - 1; o < count; o += stride) val[o] = 0;
+}
+
+// The structure tensor sums of the window (each product below 2^24: int32;
+// the sums in int64).
+BOOTHSCAN_LK_VECTORISE void tensor_sums(const std::int16_t* ixv, const std::int16_t* iyv, int count,
+                                        std::int64_t& a11, std::int64_t& a12, std::int64_t& a22) noexcept {
+  std::int64_t s11 = 0, s12 = 0, s22 = 0;
+  for (int o = 0; o < count; ++o) {
+    const std::int32_t gx = ixv[o], gy = iyv[o];
+    s11 += gx * gx, s12 += gx * gy, s22 += gy * gy;
   }
+  a11 = s11, a12 = s12, a22 = s22;
+}
+
+// Sums of (j - i) x gx and (j - i) x gy over the window, j interpolated from
+// the next image's patch on the fly (each product below 2^25: int32).
+BOOTHSCAN_LK_VECTORISE void mismatch_sums(const std::uint8_t* p, int stride, int count, const std::int32_t* wt,
+                                          const std::int16_t* ival, const std::int16_t* ixv,
+                                          const std::int16_t* iyv, std::int64_t& b1, std::int64_t& b2) noexcept {
+  const std::int32_t w0 = wt[0], w1 = wt[1], w2 = wt[2], w3 = wt[3];
+  constexpr int shift = kWeightBits - kGreyFracBits;
+  std::int64_t s1 = 0, s2 = 0;
+  for (int o = 0; o < count; ++o) {
+    const std::int32_t j =
+        (p[o] * w0 + p[o + 1] * w1 + p[o + stride] * w2 + p[o + stride + 1] * w3 + (1 << (shift - 1))) >> shift;
+    const std::int32_t d = j - ival[o];
+    s1 += d * ixv[o], s2 += d * iyv[o];
+  }
+  b1 = s1, b2 = s2;
 }
 
 // Where a window with corner (cx, cy) lies at one level: its integer corner
@@ -341,23 +364,140 @@ WindowAt place_window(const LkPyramid& pyr, int level, int win, double cx, doubl
   return at;
 }
 
-// Interpolated grey levels (5 fractional bits) of a placed window.
-void interpolate_grey(const LkPyramid& pyr, int level, int win, const WindowAt& at, std::uint8_t* patch,
-                      std::int32_t* val) noexcept {
-  const std::uint8_t* rows[kLkMaxWindowPx + 1];
-  window_rows(at.ix, at.iy, win, pyr.width(level), pyr.height(level), 1,
-              [&](int y) { return pyr.grey_row(level, y); }, patch, rows);
-  interpolate_rows(rows, win, at.wt, val);
+// The grey-level patch of a placed window.
+void gather_grey(const LkPyramid& pyr, int level, int win, const WindowAt& at, std::uint8_t* patch) noexcept {
+  gather_window(at.ix, at.iy, win, pyr.width(level), pyr.height(level),
+                [&](int y) { return pyr.grey_row(level, y); }, patch);
 }
 
-// The same for a window of `next` with corner (cx, cy); false when it is
-// outside the image or the built areas.
-bool interpolate_grey(const LkPyramid& pyr, int level, int win, double cx, double cy, std::uint8_t* patch,
-                      std::int32_t* val) noexcept {
-  const WindowAt at = place_window(pyr, level, win, cx, cy, false);
-  if (at.placed) interpolate_grey(pyr, level, win, at, patch, val);
-  return at.placed;
+bool track_usable(const LkPyramid& prev, const LkPyramid& next, int win, int max_level) noexcept {
+  return win >= 3 && win % 2 == 1 && win <= prev.window_px() && win <= next.window_px() && max_level >= 0 &&
+         prev.width() == next.width() && prev.height() == next.height() && prev.width() > 0;
 }
+
+// The previous image's window of one point at one level: the structure
+// tensor (its values are in the caller's arrays). usable = placed in the
+// built areas with texture enough (eigenvalue and determinant above the
+// limits).
+struct Window {
+  double a11 = 0, a12 = 0, a22 = 0, inv_det = 0;
+  bool usable = false;
+};
+
+// Values of one window: interpolated grey, x and y derivatives (each
+// win x (win + 1), row stride win + 1).
+struct WindowValues {
+  const std::int16_t* grey;
+  const std::int16_t* gx;
+  const std::int16_t* gy;
+};
+
+struct Scratch {
+  std::uint8_t grey[kPatch];
+  std::int16_t dx[kPatch], dy[kPatch];
+};
+
+Window prepare_window(const LkPyramid& prev, int level, int win, double px, double py, const LkParams& params,
+                      std::int16_t* grey, std::int16_t* gx, std::int16_t* gy, Scratch& scratch) noexcept {
+  Window tw;
+  const double s = 1.0 / static_cast<double>(1 << level), hw = (win - 1) / 2;
+  // Derivatives are built inside the grey area: checking them checks both.
+  const WindowAt at = place_window(prev, level, win, px * s - hw, py * s - hw, true);
+  if (!at.placed) return tw;
+  const int stride = win + 1, count = win * stride;
+  gather_grey(prev, level, win, at, scratch.grey);
+  interpolate_grey(scratch.grey, stride, count, at.wt, grey);
+  const int w = prev.width(level), h = prev.height(level);
+  gather_window(at.ix, at.iy, win, w, h, [&](int y) { return prev.dx_row(level, y); }, scratch.dx);
+  gather_window(at.ix, at.iy, win, w, h, [&](int y) { return prev.dy_row(level, y); }, scratch.dy);
+  interpolate_derivative(scratch.dx, stride, count, at.wt, gx);
+  interpolate_derivative(scratch.dy, stride, count, at.wt, gy);
+  std::int64_t a11 = 0, a12 = 0, a22 = 0;
+  tensor_sums(gx, gy, count, a11, a12, a22);
+  tw.a11 = static_cast<double>(a11) * kTensorScale, tw.a12 = static_cast<double>(a12) * kTensorScale;
+  tw.a22 = static_cast<double>(a22) * kTensorScale;
+  const double det = tw.a11 * tw.a22 - tw.a12 * tw.a12;
+  const double min_eig = (tw.a22 + tw.a11 - std::sqrt((tw.a11 - tw.a22) * (tw.a11 - tw.a22) + 4.0 * tw.a12 * tw.a12)) /
+                         (2.0 * static_cast<double>(win * win));
+  if (min_eig < params.min_eigen_threshold || det < 1.1920929e-07) return tw;
+  tw.inv_det = 1.0 / det;
+  tw.usable = true;
+  return tw;
+}
+
+// Newton steps of one level on `next` from (qx, qy); false when the window
+// left the image or the built areas.
+bool refine(const LkPyramid& next, int level, int win, const Window& tw, const WindowValues& v,
+            const LkParams& params, double& qx, double& qy, std::uint8_t* patch) noexcept {
+  const double hw = (win - 1) / 2, eps2 = params.epsilon_px * params.epsilon_px;
+  const int stride = win + 1, count = win * stride;
+  double prev_dx = 0, prev_dy = 0;
+  for (int it = 0; it < params.max_iterations; ++it) {
+    const WindowAt nx = place_window(next, level, win, qx - hw, qy - hw, false);
+    if (!nx.placed) return false;
+    gather_grey(next, level, win, nx, patch);
+    std::int64_t b1 = 0, b2 = 0;
+    mismatch_sums(patch, stride, count, nx.wt, v.grey, v.gx, v.gy, b1, b2);
+    const double B1 = static_cast<double>(b1) * kTensorScale, B2 = static_cast<double>(b2) * kTensorScale;
+    const double ddx = (tw.a12 * B2 - tw.a22 * B1) * tw.inv_det, ddy = (tw.a12 * B1 - tw.a11 * B2) * tw.inv_det;
+    qx += ddx, qy += ddy;
+    if (ddx * ddx + ddy * ddy <= eps2) break;
+    // Oscillating between two positions: take the middle.
+    if (it > 0 && std::fabs(ddx + prev_dx) < 0.01 && std::fabs(ddy + prev_dy) < 0.01) {
+      qx -= ddx * 0.5, qy -= ddy * 0.5;
+      break;
+    }
+    prev_dx = ddx, prev_dy = ddy;
+  }
+  return true;
+}
+
+// One point, coarse to fine. `window(level)` gives the previous image's
+// window at that level (prepared now, or earlier by LkTemplates). On
+// success, status 1 and the mean absolute grey difference of the final
+// window against level 0's.
+template <class WindowOf>
+void track_point(const LkPyramid& next, int win, int max_level, double px, double py, const LkParams& params,
+                 WindowOf window, cv::Point2f& out, std::uint8_t& status, float& err, std::uint8_t* patch,
+                 std::int16_t* jval) noexcept {
+  status = 0;
+  err = 0;
+  bool ok = true;
+  double qx = 0, qy = 0;  // estimate in `next` at the current level (point, not window corner)
+  WindowValues v0{};
+  for (int level = max_level; level >= 0; --level) {
+    const double s = 1.0 / static_cast<double>(1 << level);
+    if (level == max_level) qx = px * s, qy = py * s;
+    else qx *= 2, qy *= 2;
+    WindowValues v{};
+    const Window tw = window(level, v);
+    if (!tw.usable) {
+      if (level == 0) ok = false;
+      continue;
+    }
+    if (level == 0) v0 = v;
+    // A window leaving `next` at a coarse level leaves the estimate there;
+    // the finer levels go on from it.
+    if (!refine(next, level, win, tw, v, params, qx, qy, patch) && level == 0) ok = false;
+  }
+  out = cv::Point2f(static_cast<float>(qx), static_cast<float>(qy));
+  if (!ok || !(out.x >= 0 && out.y >= 0 && out.x < static_cast<float>(next.width()) &&
+               out.y < static_cast<float>(next.height())))
+    return;
+  const double hw = (win - 1) / 2;
+  const WindowAt fin = place_window(next, 0, win, qx - hw, qy - hw, false);
+  if (!fin.placed) return;
+  const int stride = win + 1;
+  gather_grey(next, 0, win, fin, patch);
+  interpolate_grey(patch, stride, win * stride, fin.wt, jval);
+  std::int64_t sad = 0;
+  for (int r = 0; r < win; ++r)
+    for (int c = 0; c < win; ++c) sad += std::abs(jval[r * stride + c] - v0.grey[r * stride + c]);
+  err = static_cast<float>(static_cast<double>(sad) / (static_cast<double>(1 << kGreyFracBits) * win * win));
+  status = 1;
+}
+
+constexpr std::size_t kWinValues = static_cast<std::size_t>(kLkMaxWindowPx) * (kLkMaxWindowPx + 1);
 
 }  // namespace
 
@@ -367,82 +507,95 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
   const std::size_t n = std::min({in.size(), out.size(), status.size(), err.size()});
   const int win = params.window_px;
   const int max_level = std::min({params.max_level, prev.levels(), next.levels()});
-  const bool usable = win >= 3 && win % 2 == 1 && win <= prev.window_px() && win <= next.window_px() &&
-                      max_level >= 0 && prev.width() == next.width() && prev.height() == next.height() &&
-                      prev.width() > 0;
-  const double hw = (win - 1) / 2;
-  const double eps2 = params.epsilon_px * params.epsilon_px;
-  // The previous image's window (interpolated grey, derivatives) and the next's.
-  std::int32_t ival[kWin], ixv[kWin], iyv[kWin], jval[kWin];
-  std::uint8_t gpatch[kPatch];
-  std::int16_t dpatch[2 * kPatch];
-
+  const bool usable = track_usable(prev, next, win, max_level);
+  std::int16_t grey[kWinValues], gx[kWinValues], gy[kWinValues], jval[kWinValues];
+  Scratch scratch;
   for (std::size_t i = 0; i < n; ++i) {
     status[i] = 0;
     err[i] = 0;
     out[i] = in[i];
     const double px = in[i].x, py = in[i].y;
     if (!usable || !std::isfinite(px) || !std::isfinite(py)) continue;
-    bool ok = true;
-    double qx = 0, qy = 0;  // estimate in `next` at the current level (point, not window corner)
-    for (int level = max_level; level >= 0; --level) {
-      const double s = 1.0 / static_cast<double>(1 << level);
-      if (level == max_level) qx = px * s, qy = py * s;
-      else qx *= 2, qy *= 2;
-      // The previous image's window: derivatives are built inside its grey area.
-      const WindowAt at = place_window(prev, level, win, px * s - hw, py * s - hw, true);
-      if (!at.placed) {
-        if (level == 0) ok = false;
-        continue;
-      }
-      interpolate_grey(prev, level, win, at, gpatch, ival);
-      const std::int16_t* drows[kLkMaxWindowPx + 1];
-      window_rows(at.ix, at.iy, win, prev.width(level), prev.height(level), 2,
-                  [&](int y) { return prev.der_row(level, y); }, dpatch, drows);
-      std::int64_t a11 = 0, a12 = 0, a22 = 0;
-      interpolate_gradients(drows, win, at.wt, ixv, iyv, a11, a12, a22);
-      const double A11 = static_cast<double>(a11) * kTensorScale, A12 = static_cast<double>(a12) * kTensorScale,
-                   A22 = static_cast<double>(a22) * kTensorScale;
-      const double det = A11 * A22 - A12 * A12;
-      const double min_eig = (A22 + A11 - std::sqrt((A11 - A22) * (A11 - A22) + 4.0 * A12 * A12)) /
-                             (2.0 * static_cast<double>(win * win));
-      if (min_eig < params.min_eigen_threshold || det < 1.1920929e-07) {
-        if (level == 0) ok = false;
-        continue;
-      }
-      const double inv_det = 1.0 / det;
-      double prev_dx = 0, prev_dy = 0;
-      for (int it = 0; it < params.max_iterations; ++it) {
-        if (!interpolate_grey(next, level, win, qx - hw, qy - hw, gpatch, jval)) {
-          if (level == 0) ok = false;
-          break;
-        }
-        std::int64_t b1 = 0, b2 = 0;
-        mismatch_sums(jval, ival, ixv, iyv, win, b1, b2);
-        const double B1 = static_cast<double>(b1) * kTensorScale, B2 = static_cast<double>(b2) * kTensorScale;
-        const double ddx = (A12 * B2 - A22 * B1) * inv_det, ddy = (A12 * B1 - A11 * B2) * inv_det;
-        qx += ddx, qy += ddy;
-        if (ddx * ddx + ddy * ddy <= eps2) break;
-        // Oscillating between two positions: take the middle.
-        if (it > 0 && std::fabs(ddx + prev_dx) < 0.01 && std::fabs(ddy + prev_dy) < 0.01) {
-          qx -= ddx * 0.5, qy -= ddy * 0.5;
-          break;
-        }
-        prev_dx = ddx, prev_dy = ddy;
-      }
-      if (!ok) break;
+    track_point(
+        next, win, max_level, px, py, params,
+        [&](int level, WindowValues& v) {
+          v = {grey, gx, gy};
+          return prepare_window(prev, level, win, px, py, params, grey, gx, gy, scratch);
+        },
+        out[i], status[i], err[i], scratch.grey, jval);
+  }
+}
+
+LkTemplates::LkTemplates(std::size_t max_points, std::size_t max_values)
+    : points_(max_points),
+      values_(max_values),
+      tensor_(4 * max_points * (kLevelCap + 1)),
+      usable_(max_points * (kLevelCap + 1)) {}
+
+std::size_t LkTemplates::offset(std::size_t i, int level) const noexcept {
+  const std::size_t count = static_cast<std::size_t>(params_.window_px) * static_cast<std::size_t>(params_.window_px + 1);
+  return (i * static_cast<std::size_t>(max_level_ + 1) + static_cast<std::size_t>(level)) * 3 * count;
+}
+
+void LkTemplates::prepare(const LkPyramid& prev, std::span<const cv::Point2f> points, const LkParams& params) noexcept {
+  prev_ = &prev;
+  params_ = params;
+  n_ = std::min(points.size(), points_.size());
+  std::copy_n(points.begin(), n_, points_.begin());
+  max_level_ = std::min(params.max_level, prev.levels());
+  cached_ = 0;
+  const int win = params.window_px;
+  if (win < 3 || win % 2 == 0 || win > prev.window_px() || max_level_ < 0) return;
+  // Points beyond the storage are prepared by each lk_track again: the same
+  // values, only not kept.
+  const std::size_t count = static_cast<std::size_t>(win) * static_cast<std::size_t>(win + 1);
+  cached_ = std::min(n_, values_.size() / (3 * count * static_cast<std::size_t>(max_level_ + 1)));
+  Scratch scratch;
+  for (std::size_t i = 0; i < cached_; ++i) {
+    const double px = points_[i].x, py = points_[i].y;
+    for (int level = 0; level <= max_level_; ++level) {
+      const std::size_t w = i * (kLevelCap + 1) + static_cast<std::size_t>(level);
+      usable_[w] = 0;
+      if (!std::isfinite(px) || !std::isfinite(py)) continue;
+      std::int16_t* v = values_.data() + offset(i, level);
+      const Window tw = prepare_window(prev, level, win, px, py, params, v, v + count, v + 2 * count, scratch);
+      tensor_[4 * w] = tw.a11, tensor_[4 * w + 1] = tw.a12, tensor_[4 * w + 2] = tw.a22, tensor_[4 * w + 3] = tw.inv_det;
+      usable_[w] = tw.usable ? 1 : 0;
     }
-    out[i] = cv::Point2f(static_cast<float>(qx), static_cast<float>(qy));
-    if (!ok || !(out[i].x >= 0 && out[i].y >= 0 && out[i].x < static_cast<float>(next.width()) &&
-                 out[i].y < static_cast<float>(next.height())))
-      continue;
-    // The error at the final position, against level 0's previous window
-    // (the last one interpolated: level 0 always runs its setup when ok).
-    if (!interpolate_grey(next, 0, win, qx - hw, qy - hw, gpatch, jval)) continue;
-    std::int64_t sad = 0;
-    for (int o = 0; o < win * win; ++o) sad += std::abs(jval[o] - ival[o]);
-    err[i] = static_cast<float>(static_cast<double>(sad) / (static_cast<double>(1 << kGreyFracBits) * win * win));
-    status[i] = 1;
+  }
+}
+
+void lk_track(const LkTemplates& from, std::size_t first, const LkPyramid& next, std::span<cv::Point2f> out,
+              std::span<std::uint8_t> status, std::span<float> err) noexcept {
+  const std::size_t n = std::min({out.size(), status.size(), err.size(), from.n_ > first ? from.n_ - first : 0});
+  const LkParams& params = from.params_;
+  const int win = params.window_px;
+  const int max_level = std::min(from.max_level_, next.levels());
+  const bool usable = from.prev_ != nullptr && track_usable(*from.prev_, next, win, max_level);
+  const std::size_t count = static_cast<std::size_t>(win) * static_cast<std::size_t>(win + 1);
+  std::int16_t grey[kWinValues], gx[kWinValues], gy[kWinValues], jval[kWinValues];
+  Scratch scratch;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = first + k;
+    status[k] = 0;
+    err[k] = 0;
+    out[k] = from.points_[i];
+    const double px = from.points_[i].x, py = from.points_[i].y;
+    if (!usable || !std::isfinite(px) || !std::isfinite(py)) continue;
+    track_point(
+        next, win, max_level, px, py, params,
+        [&](int level, WindowValues& v) {
+          if (i < from.cached_) {
+            const std::size_t w = i * (kLevelCap + 1) + static_cast<std::size_t>(level);
+            const std::int16_t* s = from.values_.data() + from.offset(i, level);
+            v = {s, s + count, s + 2 * count};
+            return Window{from.tensor_[4 * w], from.tensor_[4 * w + 1], from.tensor_[4 * w + 2], from.tensor_[4 * w + 3],
+                          from.usable_[w] != 0};
+          }
+          v = {grey, gx, gy};
+          return prepare_window(*from.prev_, level, win, px, py, params, grey, gx, gy, scratch);
+        },
+        out[k], status[k], err[k], scratch.grey, jval);
   }
 }
 

@@ -10,7 +10,8 @@
 // double elsewhere (the 2x2 solve, std::sqrt); the Makefile's
 // -ffp-contract=off keeps the compiler from fusing multiply-adds, so the
 // results are bit-identical on every architecture. Integer loops may be
-// vectorised by the compiler: integer results do not depend on it.
+// vectorised by the compiler (on x86-64 they are also built for AVX2 and
+// picked at run time): integer results do not depend on it.
 //
 // The pyramid is computed only inside the caller's regions of interest
 // (clipped to the image): its cost follows the tracked area, not the frame.
@@ -85,18 +86,18 @@ class LkPyramid {
     return img_[static_cast<std::size_t>(level)][static_cast<std::size_t>(y * stride_[static_cast<std::size_t>(level)] + x)];
   }
   // Scharr derivatives (3, 10, 3; 32 x the grey-level slope) at (x, y).
-  std::int16_t dx(int level, int x, int y) const noexcept {
-    return der_[static_cast<std::size_t>(level)][2 * static_cast<std::size_t>(y * stride_[static_cast<std::size_t>(level)] + x)];
-  }
-  std::int16_t dy(int level, int x, int y) const noexcept {
-    return der_[static_cast<std::size_t>(level)][2 * static_cast<std::size_t>(y * stride_[static_cast<std::size_t>(level)] + x) + 1];
-  }
-  // Row y of `level`: grey levels, and interleaved (dx, dy) pairs.
+  std::int16_t dx(int level, int x, int y) const noexcept { return dx_row(level, y)[x]; }
+  std::int16_t dy(int level, int x, int y) const noexcept { return dy_row(level, y)[x]; }
+  // Row y of `level`: grey levels, x derivatives, y derivatives (one plane
+  // each, so that a window's row is contiguous in each).
   const std::uint8_t* grey_row(int level, int y) const noexcept {
     return img_[static_cast<std::size_t>(level)].data() + static_cast<std::ptrdiff_t>(y) * stride_[static_cast<std::size_t>(level)];
   }
-  const std::int16_t* der_row(int level, int y) const noexcept {
-    return der_[static_cast<std::size_t>(level)].data() + 2 * static_cast<std::ptrdiff_t>(y) * stride_[static_cast<std::size_t>(level)];
+  const std::int16_t* dx_row(int level, int y) const noexcept {
+    return dx_[static_cast<std::size_t>(level)].data() + static_cast<std::ptrdiff_t>(y) * stride_[static_cast<std::size_t>(level)];
+  }
+  const std::int16_t* dy_row(int level, int y) const noexcept {
+    return dy_[static_cast<std::size_t>(level)].data() + static_cast<std::ptrdiff_t>(y) * stride_[static_cast<std::size_t>(level)];
   }
   // True when the pixels [x0, x1] x [y0, y1] of `level` (inside the level's
   // image) lie within one built area: with derivatives (`derivatives`) or
@@ -108,7 +109,7 @@ class LkPyramid {
   int levels_ = -1, window_px_ = 0, n_rois_ = 0;
   std::vector<int> w_, h_, stride_;
   std::vector<std::vector<std::uint8_t>> img_;
-  std::vector<std::vector<std::int16_t>> der_;
+  std::vector<std::vector<std::int16_t>> dx_, dy_;
   std::vector<cv::Rect> grey_rect_, der_rect_;  // per (level, roi): level x max_rois
   std::vector<std::int32_t> row_;               // vertical sums of one row (downsampling)
 };
@@ -133,6 +134,43 @@ struct LkParams {
 void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::Point2f> in,
               std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
               const LkParams& params) noexcept;
+
+// The previous image's side of lk_track for a fixed set of points, computed
+// once: each point's window at every level (interpolated grey levels and
+// derivatives, structure tensor). Why: sway compensation tracks the same
+// border features of the capture frame into every earlier frame, and this
+// side is a third of the work. Sized at construction: up to `max_points`
+// points, and the windows of as many as fit in `max_values` int16 values
+// (3 x window_px x (window_px + 1) x (levels + 1) per point); the windows of
+// points beyond are computed by each lk_track again, with the same results.
+// Holds a pointer to the pyramid given to prepare(), which must outlive it
+// unchanged. Allocates only at construction.
+class LkTemplates {
+ public:
+  LkTemplates(std::size_t max_points, std::size_t max_values);
+  void prepare(const LkPyramid& prev, std::span<const cv::Point2f> points, const LkParams& params) noexcept;
+  std::size_t size() const noexcept { return n_; }       // points taken (at most max_points)
+  std::size_t cached() const noexcept { return cached_; }  // of them, with their windows kept
+
+ private:
+  friend void lk_track(const LkTemplates& from, std::size_t first, const LkPyramid& next,
+                       std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err) noexcept;
+  std::size_t offset(std::size_t i, int level) const noexcept;
+  const LkPyramid* prev_ = nullptr;
+  LkParams params_;
+  int max_level_ = -1;
+  std::size_t n_ = 0, cached_ = 0;
+  std::vector<cv::Point2f> points_;
+  std::vector<std::int16_t> values_;
+  std::vector<double> tensor_;        // a11, a12, a22, 1 / det per (point, level)
+  std::vector<std::uint8_t> usable_;  // per (point, level)
+};
+
+// lk_track(prev, next, points, ...) for the prepared points [first, first +
+// out.size()) (clipped to size()), from their kept windows: the same results
+// bit for bit. The parameters are those given to prepare().
+void lk_track(const LkTemplates& from, std::size_t first, const LkPyramid& next, std::span<cv::Point2f> out,
+              std::span<std::uint8_t> status, std::span<float> err) noexcept;
 
 // Shi-Tomasi corners as goodFeaturesToTrack (block 3, Sobel 3, minimum
 // eigenvalue): within `roi` of `grey` (clipped; read only inside it, its edge

@@ -94,6 +94,11 @@ constexpr int kLkMaxLevels = 6;
 // last seen, grown by this (per-frame motion of an arm in the synth
 // scenarios stays well below it; a point beyond it is lost, not misread).
 constexpr int kLkSearchMarginPx = 32;
+// The capture frame's LK windows of the border features, kept for tracking
+// them into every earlier frame: 2 MiB, the default 80 features of three
+// holes at the default window and levels; features beyond are prepared
+// again per frame (same results, more time).
+constexpr std::size_t kBorderTemplateValues = std::size_t{1} << 20;
 
 LkLimits lk_limits(const Limits& l) {
   return LkLimits{std::max(1, l.max_width), std::max(1, l.max_height), kLkMaxLevels, std::max(1, l.max_holes)};
@@ -191,7 +196,11 @@ bool fit_affine(const cv::Point2f* src, const cv::Point2f* dst, const std::uint8
 
 }  // namespace
 
-Tracker::Tracker(const Limits& limits) : limits_(limits), corner_selector_(lk_limits(limits)) {
+Tracker::Tracker(const Limits& limits)
+    : limits_(limits),
+      corner_selector_(lk_limits(limits)),
+      dilation_(std::max(1, limits.max_width), std::max(1, limits.max_height)),
+      border_templates_(static_cast<std::size_t>(std::max(1, limits.max_holes)) * kMaxBorderFeatures, kBorderTemplateValues) {
   const MeshCapacity cap = mesh_capacity(limits);
   max_faces_ = cap.faces;
   max_vertices_ = cap.vertices;
@@ -280,8 +289,8 @@ Result<TrackStats> Tracker::run(const Mesh& mesh, const FrameSequence& frames, c
   }
 }
 
-bool Tracker::build_footprints(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params,
-                               TrackStats& stats) {
+Result<void> Tracker::build_footprints(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params,
+                                       TrackStats& stats) {
   cv::Mat hole_map = header(hole_map_buf_, width_, height_);
   cv::Mat zvis = header(zvis_buf_, width_, height_);
   hole_map.setTo(0);
@@ -395,9 +404,20 @@ bool Tracker::build_footprints(const Mesh& mesh, const FrameSequence& frames, co
   // no texel for an unseen face) on or next to any occluding part.
   ensure_kernel(ring_inner_kernel_, kernel_sizes_[1], std::max(0, params.ring_inner_px));
   cv::threshold(hole_map, header(tmp_buf_, width_, height_), 0, 255, cv::THRESH_BINARY);
-  cv::dilate(header(tmp_buf_, width_, height_), header(inner_buf_, width_, height_), ring_inner_kernel_);
+  // Only around the footprints: beyond the ring's reach of them, both the
+  // thresholded map and its dilation are 0.
+  cv::Mat inner = header(inner_buf_, width_, height_);
+  inner.setTo(0);
+  cv::Rect reach;
+  for (std::size_t k = 0; k < n_holes_; ++k) reach |= hole_roi_[k];
+  const int rr = ring_inner_kernel_.rows / 2;
+  reach = cv::Rect(reach.x - rr, reach.y - rr, reach.width + 2 * rr, reach.height + 2 * rr) & cv::Rect(0, 0, width_, height_);
+  cv::Mat inner_reach = inner(reach);
+  if (auto r = dilation_.run(header(tmp_buf_, width_, height_)(reach), inner_reach, ring_inner_kernel_); !r)
+    return fail(r.error().code, "track: inner ring (ring_inner_px " + std::to_string(params.ring_inner_px) +
+                                    "): " + r.error().message);
   stats.holes = static_cast<int>(n_holes_);
-  return true;
+  return {};
 }
 
 bool Tracker::body_texel(int hole, int x, int y) const noexcept {
@@ -433,8 +453,24 @@ bool Tracker::build_pyramid(const ColorView& color, int slot, bool capture_point
   }
   const std::span<const cv::Rect> rois(lk_rois_.data(), static_cast<std::size_t>(n));
   const int ng = LkPyramid::grey_area(width_, height_, rois, levels, win, grey_rois_);
+  // Overlapping grey areas (two holes side by side) are converted once, as
+  // their union where that is no larger than the two.
+  int nm = ng;
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (int i = 0; i < nm && !merged; ++i)
+      for (int j = i + 1; j < nm && !merged; ++j) {
+        cv::Rect& a = grey_rois_[static_cast<std::size_t>(i)];
+        const cv::Rect& b = grey_rois_[static_cast<std::size_t>(j)];
+        const cv::Rect u = a | b;
+        if ((a & b).area() == 0 || u.area() > a.area() + b.area()) continue;
+        a = u;
+        grey_rois_[static_cast<std::size_t>(j)] = grey_rois_[static_cast<std::size_t>(--nm)];
+        merged = true;
+      }
+  }
   const GreyMutView grey = grey_view(header(grey_buf_[slot], width_, height_));
-  for (int i = 0; i < ng; ++i) bgr_to_grey(color, grey_rois_[static_cast<std::size_t>(i)], grey);
+  for (int i = 0; i < nm; ++i) bgr_to_grey(color, grey_rois_[static_cast<std::size_t>(i)], grey);
   return pyramid_[static_cast<std::size_t>(slot)].build(grey, rois, levels, win).has_value();
 }
 
@@ -499,7 +535,7 @@ int Tracker::build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, co
   return n;
 }
 
-void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
+Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
   cv::Mat hole_map = header(hole_map_buf_, width_, height_);
   const GreyMutView grey = grey_view(header(grey_buf_[0], width_, height_));
   cv::Mat zvis = header(zvis_buf_, width_, height_);
@@ -578,7 +614,9 @@ void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
       }
       region_roi_[k] = x1 >= x0 ? cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1) : cv::Rect();
     }
-    cv::erode(mask, eroded, erode_kernel_);
+    // Isolated: pixels beyond the roi count as outside the mask, whatever an
+    // earlier hole or capture left in the buffer there.
+    cv::erode(mask, eroded, erode_kernel_, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED, cv::Scalar(0));
     bgr_to_grey(capture_color_, roi, grey);
     const int nc = corner_selector_.select(grey, roi, grey_view(eroded), max_feat, params.feature_quality,
                                            params.feature_min_distance_px, corners_);
@@ -591,8 +629,12 @@ void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
 
     // The body ring: near the part and the hole, off every occluding part, at
     // the hidden surface's depth (not the arm in front, not the wall behind).
-    cv::dilate(mask, ring, ring_outer_kernel_);
-    cv::dilate(mask, eroded, ring_inner_kernel_);
+    if (auto r = dilation_.run(mask, ring, ring_outer_kernel_); !r)
+      return fail(r.error().code, "track: body ring (ring_outer_px " + std::to_string(params.ring_outer_px) +
+                                      "): " + r.error().message);
+    if (auto r = dilation_.run(mask, eroded, ring_inner_kernel_); !r)
+      return fail(r.error().code, "track: inner ring (ring_inner_px " + std::to_string(params.ring_inner_px) +
+                                      "): " + r.error().message);
     const float znear = hole_zmin_[k] - 0.05f, zfar = hole_zmax_[k] + 0.10f;
     for (int y = 0; y < roi.height; ++y) {
       std::uint8_t* r = ring.ptr<std::uint8_t>(y);
@@ -611,6 +653,7 @@ void Tracker::pick_features(const Mesh& mesh, const TrackParams& params) {
   }
   feat_start_[n_holes_] = nf;
   border_start_[n_holes_] = nb;
+  return {};
 }
 
 bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& params) {
@@ -623,9 +666,8 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
   const int b = border_start_[k], n = border_start_[k + 1] - b;
   if (n <= 0) return false;
   const std::size_t un = static_cast<std::size_t>(n);
-  lk_track(pyramid_[0], pyramid_[static_cast<std::size_t>(slot)], {&border_capture_[static_cast<std::size_t>(b)], un},
-           {&border_frame_[static_cast<std::size_t>(b)], un}, {lk_status_.data(), un}, {lk_err_.data(), un},
-           lk_params(params));
+  lk_track(border_templates_, static_cast<std::size_t>(b), pyramid_[static_cast<std::size_t>(slot)],
+           {&border_frame_[static_cast<std::size_t>(b)], un}, {lk_status_.data(), un}, {lk_err_.data(), un});
   int m = 0;
   cv::Rect tracked;
   for (int i = 0; i < n; ++i) {
@@ -910,7 +952,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     vok_[vi] = camera_.to_color(mesh.point(vh), u, v) ? 1 : 0;
     vpx_[vi] = OpenMesh::Vec2f(u, v);
   }
-  build_footprints(mesh, frames, params, stats);
+  if (auto r = build_footprints(mesh, frames, params, stats); !r) return std::unexpected(r.error());
   header(region_buf_, width_, height_).setTo(0);
   header(stamp_buf_, width_, height_).setTo(-1);
   header(src_map_buf_, width_, height_).setTo(kVisible);
@@ -941,9 +983,11 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   capture_depth_ = static_cast<std::size_t>(c) < frames.depths.size() ? frames.depths[static_cast<std::size_t>(c)]
                                                                     : DepthView{};
   capture_color_ = capture;
-  pick_features(mesh, params);
+  if (auto r = pick_features(mesh, params); !r) return std::unexpected(r.error());
   for (std::size_t h = 0; h < n_holes_; ++h) border_box_[h] = cv::Rect();
   build_pyramid(capture, 0, true, params);
+  border_templates_.prepare(pyramid_[0], {border_capture_.data(), static_cast<std::size_t>(border_start_[n_holes_])},
+                            lk_params(params));
   const int total_feat = feat_start_[n_holes_];
   for (std::size_t k = 0; k < n_holes_; ++k) {
     hole_done_[k] = 0;

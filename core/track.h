@@ -65,6 +65,7 @@
 #include <span>
 #include <vector>
 
+#include "core/disk_dilation.h"
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/limits.h"
@@ -250,8 +251,9 @@ class Tracker {
 
  private:
   Result<TrackStats> run_impl(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params);
-  bool build_footprints(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params, TrackStats& stats);
-  void pick_features(const Mesh& mesh, const TrackParams& params);
+  Result<void> build_footprints(const Mesh& mesh, const FrameSequence& frames, const TrackParams& params,
+                                TrackStats& stats);
+  Result<void> pick_features(const Mesh& mesh, const TrackParams& params);
   int build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, const TrackParams& params);
   bool build_pyramid(const ColorView& color, int slot, bool frame_features, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
@@ -276,6 +278,8 @@ class Tracker {
   std::vector<cv::Rect> hole_roi_;             // footprint bounding box per hole
   std::vector<LkPyramid> pyramid_;   // 0 = capture, 1/2 ping-pong
   CornerSelector corner_selector_;
+  DiskDilation dilation_;
+  LkTemplates border_templates_;     // the capture frame's windows of the border features
   std::vector<cv::Rect> lk_rois_, grey_rois_;  // per hole: where the points are (+ margin), and its grey area
   std::vector<cv::Rect> border_box_;           // per hole: border features' last tracked bounding box
   cv::Mat erode_kernel_, ring_inner_kernel_, ring_outer_kernel_;

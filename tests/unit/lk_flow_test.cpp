@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 #include <vector>
@@ -257,6 +258,45 @@ TEST(LkFlow, RoiTrackingEqualsWholeImageTrackingBitForBit) {
     EXPECT_EQ(o1[i].y, o2[i].y) << "point " << i;
     EXPECT_EQ(e1[i], e2[i]) << "point " << i;
   }
+}
+
+TEST(LkFlow, TemplatesTrackAsLkTrackDoesBitForBitKeptOrNot) {
+  const Grey a = render(320, 240, [](int x, int y, double& sx, double& sy) { sx = x, sy = y; });
+  LkPyramid pa(kLimits), pb(kLimits);
+  ASSERT_TRUE(pa.build(a.view(), {&kWhole, 1}, 3, 21).has_value());
+  // Points inside, near the edge, off the image, and not finite.
+  std::vector<cv::Point2f> pts;
+  for (int i = 0; i < 24; ++i) pts.emplace_back(15.f + 12.3f * static_cast<float>(i), 20.f + 8.7f * static_cast<float>(i));
+  pts.emplace_back(1.5f, 2.5f);
+  pts.emplace_back(-30.f, 50.f);
+  pts.emplace_back(std::nanf(""), 10.f);
+  const std::size_t n = pts.size();
+  const LkParams params;
+  // Room for the windows of 10 points at 21 px and 4 levels: the rest are
+  // prepared per call.
+  LkTemplates kept(n, 10 * 3 * 21 * 22 * 4);
+  kept.prepare(pa, pts, params);
+  EXPECT_EQ(kept.size(), n);
+  EXPECT_EQ(kept.cached(), 10u);
+  int tracked = 0;
+  for (double t : {0.0, 1.3, 4.7}) {
+    const Grey b = render(320, 240, [&](int x, int y, double& sx, double& sy) { sx = x - t, sy = y + 0.6 * t; });
+    ASSERT_TRUE(pb.build(b.view(), {&kWhole, 1}, 3, 21).has_value());
+    std::vector<cv::Point2f> o1(n), o2(n);
+    std::vector<std::uint8_t> s1(n), s2(n);
+    std::vector<float> e1(n), e2(n);
+    lk_track(pa, pb, pts, o1, s1, e1, params);
+    // In two calls, from an offset, as sway compensation tracks one hole's points.
+    lk_track(kept, 0, pb, {o2.data(), 13}, {s2.data(), 13}, {e2.data(), 13});
+    lk_track(kept, 13, pb, {o2.data() + 13, n - 13}, {s2.data() + 13, n - 13}, {e2.data() + 13, n - 13});
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT_EQ(s1[i], s2[i]) << "shift " << t << " point " << i;
+      EXPECT_EQ(std::memcmp(&o1[i], &o2[i], sizeof(cv::Point2f)), 0) << "shift " << t << " point " << i;
+      EXPECT_EQ(std::memcmp(&e1[i], &e2[i], sizeof(float)), 0) << "shift " << t << " point " << i;
+      tracked += s1[i];
+    }
+  }
+  EXPECT_GT(tracked, 3 * 20) << "most points must track for the comparison to mean something";
 }
 
 // A checkerboard of 8-px squares over the whole image, grey 140 +- contrast / 2
