@@ -138,7 +138,7 @@ struct TrackParams {
   double feature_quality = 0.01;        // corner score relative to the best (goodFeaturesToTrack's qualityLevel)
   double feature_min_distance_px = 4;
   int window_px = 21;                   // LK window (odd; an even value takes the next odd)
-  int pyramid_levels = 3;               // LK max level
+  int pyramid_levels = 2;               // LK max level (2 reaches 21 / 2 x 4 = 40 px, past the 32-px search margin)
   float max_track_error = 30.f;         // LK error (mean abs difference) above this = lost
   int footprint_erode_px = 3;           // features at least this far inside the footprint
   int ring_inner_px = 6, ring_outer_px = 24;  // body ring around the footprint for sway
