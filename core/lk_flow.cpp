@@ -13,9 +13,11 @@
 // at -O2 anyway and knows no such attribute). On x86-64 they are also built
 // for AVX2 and chosen when the processor has it: the baseline (SSE2) has no
 // 32-bit multiply, and the kernels are mostly that. arm64's NEON has it.
-// Not under AddressSanitizer: GCC 12's ifunc resolvers crash at start-up in
-// -fPIC builds with -fsanitize=address,undefined.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+// Not under AddressSanitizer or ThreadSanitizer: the resolver of an exported
+// clone (bgr_to_grey) runs while the dynamic loader relocates the program,
+// before the sanitizer's runtime is up, and its instrumentation crashes.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__) && \
+    !defined(__SANITIZE_THREAD__)
 #define BOOTHSCAN_LK_VECTORISE [[gnu::optimize("vect-cost-model=dynamic"), gnu::target_clones("avx2", "default")]]
 #elif defined(__GNUC__) && !defined(__clang__)
 #define BOOTHSCAN_LK_VECTORISE [[gnu::optimize("vect-cost-model=dynamic")]]
