@@ -286,6 +286,13 @@ void gather_window(int x0, int y0, int n, int w, int h, RowOf row_of, T* patch) 
 
 constexpr int kPatch = (kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1) + 1;
 
+// The bilinear sum at flat position o of a gathered patch (weights sum to
+// 2^kWeightBits; the caller rounds and shifts).
+template <class T>
+inline std::int32_t bilinear(const T* p, int o, int stride, const std::int32_t* wt) noexcept {
+  return p[o] * wt[0] + p[o + 1] * wt[1] + p[o + stride] * wt[2] + p[o + stride + 1] * wt[3];
+}
+
 // Integer kernels: the vectoriser may take them; integer results do not
 // depend on it. No floating point in here (nor in any BOOTHSCAN_LK_VECTORISE
 // function), so the attribute cannot touch rounding either. `count` = win x
@@ -296,22 +303,18 @@ constexpr int kPatch = (kLkMaxWindowPx + 1) * (kLkMaxWindowPx + 1) + 1;
 // Bilinear grey levels with 5 fractional bits.
 BOOTHSCAN_LK_VECTORISE void interpolate_grey(const std::uint8_t* p, int stride, int count, const std::int32_t* wt,
                                              std::int16_t* val) noexcept {
-  const std::int32_t w0 = wt[0], w1 = wt[1], w2 = wt[2], w3 = wt[3];
   constexpr int shift = kWeightBits - kGreyFracBits;
   for (int o = 0; o < count; ++o)
-    val[o] = static_cast<std::int16_t>(
-        (p[o] * w0 + p[o + 1] * w1 + p[o + stride] * w2 + p[o + stride + 1] * w3 + (1 << (shift - 1))) >> shift);
+    val[o] = static_cast<std::int16_t>((bilinear(p, o, stride, wt) + (1 << (shift - 1))) >> shift);
 }
 
 // Bilinear Scharr derivatives, rounded to integers; the column outside the
 // window set to 0, so that it adds nothing to the sums below.
 BOOTHSCAN_LK_VECTORISE void interpolate_derivative(const std::int16_t* p, int stride, int count,
                                                    const std::int32_t* wt, std::int16_t* val) noexcept {
-  const std::int32_t w0 = wt[0], w1 = wt[1], w2 = wt[2], w3 = wt[3];
   constexpr std::int32_t half = 1 << (kWeightBits - 1);
   for (int o = 0; o < count; ++o)
-    val[o] = static_cast<std::int16_t>(
-        (p[o] * w0 + p[o + 1] * w1 + p[o + stride] * w2 + p[o + stride + 1] * w3 + half) >> kWeightBits);
+    val[o] = static_cast<std::int16_t>((bilinear(p, o, stride, wt) + half) >> kWeightBits);
   for (int o = stride - 1; o < count; o += stride) val[o] = 0;
 }
 
@@ -332,12 +335,10 @@ BOOTHSCAN_LK_VECTORISE void tensor_sums(const std::int16_t* ixv, const std::int1
 BOOTHSCAN_LK_VECTORISE void mismatch_sums(const std::uint8_t* p, int stride, int count, const std::int32_t* wt,
                                           const std::int16_t* ival, const std::int16_t* ixv,
                                           const std::int16_t* iyv, std::int64_t& b1, std::int64_t& b2) noexcept {
-  const std::int32_t w0 = wt[0], w1 = wt[1], w2 = wt[2], w3 = wt[3];
   constexpr int shift = kWeightBits - kGreyFracBits;
   std::int64_t s1 = 0, s2 = 0;
   for (int o = 0; o < count; ++o) {
-    const std::int32_t j =
-        (p[o] * w0 + p[o + 1] * w1 + p[o + stride] * w2 + p[o + stride + 1] * w3 + (1 << (shift - 1))) >> shift;
+    const std::int32_t j = (bilinear(p, o, stride, wt) + (1 << (shift - 1))) >> shift;
     const std::int32_t d = j - ival[o];
     s1 += d * ixv[o], s2 += d * iyv[o];
   }
