@@ -175,7 +175,17 @@ Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& mar
       std::size_t next = chains_.size();
       for (std::size_t k = 0; k < chains_.size(); ++k) {
         if (chains_[k].used) continue;
-        const double d = pixel_distance(end, mesh.from_vertex_handle(chains_[k].first));
+        const auto start = mesh.from_vertex_handle(chains_[k].first);
+        // Vertices already joined by an edge with a face on the hole's side
+        // are not across a hole from each other: that face lies between them.
+        if (start != end) {
+          const auto existing = mesh.find_halfedge(end, start);
+          if (existing.is_valid() && !mesh.is_boundary(existing)) continue;
+          // Copies of one split vertex (core/vertex_split): an edge between
+          // them would have no length, and its face no area.
+          if (mesh.point(start) == mesh.point(end)) continue;
+        }
+        const double d = pixel_distance(end, start);
         if (d < best) best = d, next = k;
       }
       const double home = pixel_distance(end, loop_start);

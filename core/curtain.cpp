@@ -7,6 +7,8 @@
 namespace boothscan::core {
 
 namespace {
+// parent_ mark of a part too small to be an occluder (ids are -1..-255).
+constexpr int kDroppedPart = -256;
 
 constexpr int kMaxMarginPx = 16;
 
@@ -122,6 +124,13 @@ bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2
   return jump >= params.step_ratio * typical * inner;
 }
 
+void CurtainRemover::copy_vertex_marks(Mesh::VertexHandle from, Mesh::VertexHandle to) noexcept {
+  const auto f = static_cast<std::size_t>(from.idx()), t = static_cast<std::size_t>(to.idx());
+  if (!from.is_valid() || !to.is_valid() || f >= behind_.size() || t >= behind_.size()) return;
+  behind_[t] = behind_[f];
+  side_[t] = side_[f];
+}
+
 int CurtainRemover::find_root(int v) {
   while (parent_[static_cast<std::size_t>(v)] != v) {
     auto& p = parent_[static_cast<std::size_t>(v)];
@@ -131,7 +140,7 @@ int CurtainRemover::find_root(int v) {
   return v;
 }
 
-void CurtainRemover::label_occluders(Mesh& mesh, CurtainStats& stats) {
+void CurtainRemover::label_occluders(Mesh& mesh, int min_part_vertices, CurtainStats& stats) {
   auto unite = [this](int a, int b) {
     a = find_root(a);
     b = find_root(b);
@@ -178,6 +187,15 @@ void CurtainRemover::label_occluders(Mesh& mesh, CurtainStats& stats) {
   std::sort(parts_.begin(), parts_.end(), [](const auto& a, const auto& b) {
     return a.first != b.first ? a.first > b.first : a.second < b.second;
   });
+  // A "part" of one or two near-side vertices is a step on the body's own
+  // flank (a grazing surface the step test cannot tell from a jump), not an
+  // arm: it would cut a notch and break the hole's boundary chain there.
+  // Such parts get no id; run() keeps their edges as surface.
+  std::size_t keep = 0;
+  while (keep < parts_.size() && parts_[keep].first >= min_part_vertices) ++keep;
+  for (std::size_t k = keep; k < parts_.size(); ++k) parent_[static_cast<std::size_t>(parts_[k].second)] = kDroppedPart;
+  stats.parts_dropped = static_cast<int>(parts_.size() - keep);
+  parts_.resize(keep);
   stats.occluders = static_cast<int>(parts_.size());
   stats.occluders_truncated = parts_.size() > 255;
   // The root's parent slot now holds its id (negated so find_root stops).
@@ -187,6 +205,11 @@ void CurtainRemover::label_occluders(Mesh& mesh, CurtainStats& stats) {
     if (side_[static_cast<std::size_t>(vh.idx())] != 1) continue;
     int v = vh.idx();
     while (parent_[static_cast<std::size_t>(v)] >= 0) v = parent_[static_cast<std::size_t>(v)];
+    if (parent_[static_cast<std::size_t>(v)] == kDroppedPart) {
+      mesh.data(vh).occluder = 0;
+      side_[static_cast<std::size_t>(vh.idx())] = 3;
+      continue;
+    }
     mesh.data(vh).occluder = static_cast<std::uint8_t>(-parent_[static_cast<std::size_t>(v)]);
   }
 }
@@ -243,13 +266,33 @@ Result<CurtainStats> CurtainRemover::run(Mesh& mesh, DepthView depth, const Curt
     was_boundary_[i] |= 2;  // bit 1: curtain edge (cleared before returning)
     const bool a_near = mesh.point(a)[2] < mesh.point(b)[2];
     const auto near_v = a_near ? a : b, far_v = a_near ? b : a;
-    // A vertex that is the far end of any curtain edge is on the occluded
-    // surface (or is deleted); it never counts as occluder.
-    side_[static_cast<std::size_t>(far_v.idx())] = 2;
-    if (side_[static_cast<std::size_t>(near_v.idx())] == 0) side_[static_cast<std::size_t>(near_v.idx())] = 1;
+    // The near end of any curtain edge is on an occluding part, even when it
+    // is also the far end of another: an arm reaching toward the camera is in
+    // front of the body at the elbow and behind its own hand. Counted as
+    // body, such a vertex would sit on the hole's boundary and the fill
+    // would join the arm to the body behind it (measured on both-arms).
+    if (side_[static_cast<std::size_t>(far_v.idx())] == 0) side_[static_cast<std::size_t>(far_v.idx())] = 2;
+    side_[static_cast<std::size_t>(near_v.idx())] = 1;
   }
   stats.curtain_edges = static_cast<int>(curtain_.size());
-  label_occluders(mesh, stats);
+  label_occluders(mesh, params.min_part_vertices, stats);
+  // Edges whose near end is on a dropped part stay surface.
+  if (stats.parts_dropped > 0) {
+    std::size_t kept = 0;
+    for (auto eh : curtain_) {
+      const auto h = mesh.halfedge_handle(eh, 0);
+      const auto a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
+      const auto near_v = mesh.point(a)[2] < mesh.point(b)[2] ? a : b;
+      if (side_[static_cast<std::size_t>(near_v.idx())] == 3) {
+        was_boundary_[static_cast<std::size_t>(eh.idx())] &= 1;
+        continue;
+      }
+      curtain_[kept++] = eh;
+    }
+    stats.curtain_edges_kept_as_surface = static_cast<int>(curtain_.size() - kept);
+    curtain_.resize(kept);  // shrinks: no allocation
+    stats.curtain_edges = static_cast<int>(kept);
+  }
 
   // Far-side marks for the bridge: the far end and, because the paper deletes
   // it, the one-ring that becomes the new boundary.

@@ -11,10 +11,12 @@
 // of curtain edges alone in two, see curtain.cpp). Curtain edges are then removed, by
 // deleting their farther vertex (the paper) or only the faces holding them.
 //
-// Near-side vertices of curtain edges get Mesh trait `occluder` = the id
-// (1..255) of their occluding part: connected groups of near-side vertices,
-// numbered by decreasing size (parts past 255 share 255; stats say so).
-// Every other vertex gets occluder 0.
+// Near-side vertices of curtain edges (also those that are the far end of
+// another: a hand in front of its forearm in front of the body) get Mesh
+// trait `occluder` = the id (1..255) of their occluding part: connected
+// groups of near-side vertices, numbered by decreasing size (parts past 255
+// share 255; stats say so). Groups of fewer than min_part_vertices are not
+// parts: their edges are not removed. Every other vertex gets occluder 0.
 //
 // Deletion: elements are deleted with OpenMesh status flags and NOT garbage
 // collected (garbage_collection() reallocates and renumbers handles). Later
@@ -66,6 +68,11 @@ struct CurtainParams {
   double min_step_mm = 30.0;
   double step_ratio = 2.0;
   double noise_mm = 4.0;  // floor for the median change per pixel (sensor noise, quantisation)
+  // An occluding part has at least this many near-side vertices; smaller
+  // groups are steps on the body's own flanks (measured on the synth
+  // scenes: one or two vertices each along the outline and the feet) and
+  // their edges stay surface. 1 = every group is a part.
+  int min_part_vertices = 3;
 };
 
 struct CurtainStats {
@@ -78,6 +85,8 @@ struct CurtainStats {
   int faces_deleted = 0;
   int occluders = 0;        // occluding parts found (ids 1..min(occluders, 255))
   bool occluders_truncated = false;  // more than 255 parts: the rest share id 255
+  int parts_dropped = 0;                   // groups under min_part_vertices: not occluders
+  int curtain_edges_kept_as_surface = 0;   // their edges (not in curtain_edges)
 };
 
 // Per-element marks the bridge stage reads, indexed by handle idx(); valid
@@ -103,6 +112,9 @@ class CurtainRemover {
   Result<CurtainStats> run(Mesh& mesh, DepthView depth, const CurtainParams& params);
 
   CurtainMarks marks() const noexcept { return {behind_, was_boundary_}; }
+  // A vertex added after run() as a copy of `from` (core/vertex_split) takes
+  // its per-vertex marks. Handles beyond the Limits are ignored.
+  void copy_vertex_marks(Mesh::VertexHandle from, Mesh::VertexHandle to) noexcept;
   // The edges removed by the last run (deleted in the mesh; handles stay).
   std::span<const Mesh::EdgeHandle> curtain_edges() const noexcept { return curtain_; }
 
@@ -115,7 +127,7 @@ class CurtainRemover {
 
  private:
   int find_root(int v);
-  void label_occluders(Mesh& mesh, CurtainStats& stats);
+  void label_occluders(Mesh& mesh, int min_part_vertices, CurtainStats& stats);
 
   std::size_t max_vertices_, max_edges_;
   OtsuThreshold otsu_;

@@ -57,6 +57,9 @@ HoleFiller::HoleFiller(const Limits& limits)
   const auto new_vertices = static_cast<std::size_t>(max_new_vertices_);
   sigma_new_.reserve(new_vertices);
   patch_.reserve(n + 2 * new_vertices);
+  // The loop and, behind it, room for one sub-loop copy.
+  work_.resize(2 * n + 1);
+  work_bridge_.resize(2 * n + 1);
   prefair_.resize(new_vertices);
   // Thin-plate rows reach the 2-ring: ~(valence+1)^2 entries, 96 covers a
   // mean valence of 8.
@@ -83,6 +86,80 @@ float HoleFiller::sigma_of(Mesh::VertexHandle vh) const noexcept {
 Result<HoleFillStats> HoleFiller::fill(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, std::uint16_t hole_id,
                                        const Intrinsics& intrinsics, const HoleFillParams& params,
                                        std::span<const std::uint8_t> bridge_after) {
+  auto whole = fill_simple(mesh, loop, hole_id, intrinsics, params, bridge_after);
+  if (whole || whole.error().code != Errc::InvalidInput) return whole;
+  const std::size_t n = loop.size();
+  // A loop that passes a vertex twice (two gaps of the body's boundary meet
+  // there) is two holes touching at a point, and one patch over both is
+  // often refused (that vertex would join two fans). Then split it at the
+  // repeat with the shortest span (that sub-loop repeats nothing) until none
+  // is left, and fill each simple loop on its own.
+  std::copy(loop.begin(), loop.end(), work_.begin());
+  for (std::size_t i = 0; i < n; ++i) work_bridge_[i] = i < bridge_after.size() ? bridge_after[i] : 0;
+  std::size_t count = n;
+  HoleFillStats total;
+  total.loops = 0;
+  int filled = 0;
+  Error first_error{Errc::InvalidInput, ""};
+  auto fill_part = [&](std::size_t begin, std::size_t size) {
+    ++total.loops;
+    if (size < 3) return;  // an edge walked there and back: nothing to fill
+    auto r = fill_simple(mesh, std::span<const Mesh::VertexHandle>(work_.data() + begin, size), hole_id, intrinsics,
+                         params, std::span<const std::uint8_t>(work_bridge_.data() + begin, size));
+    if (r || r.error().code == Errc::Solver) {
+      // A Solver error leaves a complete, unfaired patch: filled all the same.
+      ++filled;
+      if (r) {
+        total.faces_added += r->faces_added;
+        total.vertices_added += r->vertices_added;
+        total.max_dihedral_deg = std::max(total.max_dihedral_deg, r->max_dihedral_deg);
+        total.refinement_capped |= r->refinement_capped;
+        total.fairing_order_used = std::max(total.fairing_order_used, r->fairing_order_used);
+      }
+    } else {
+      ++total.loops_left_open;
+      if (first_error.message.empty()) first_error = r.error();
+    }
+  };
+  for (;;) {
+    std::size_t best_i = 0, best_j = 0;
+    for (std::size_t j = 1; j < count; ++j)
+      for (std::size_t i = j; i-- > 0;)
+        if (work_[i] == work_[j]) {
+          if (best_j == 0 || j - i < best_j - best_i) best_i = i, best_j = j;
+          break;  // a nearer i for this j is the shorter span
+        }
+    if (best_j == 0) break;
+    // work_[best_i .. best_j-1] closes back to work_[best_j] == work_[best_i].
+    // Fill it from a copy at the end of the buffer, then drop it from the
+    // loop: the vertex stays once, with the flag of its second visit.
+    const std::size_t size = best_j - best_i;
+    std::copy_n(work_.begin() + static_cast<std::ptrdiff_t>(best_i), size,
+                work_.begin() + static_cast<std::ptrdiff_t>(count));
+    std::copy_n(work_bridge_.begin() + static_cast<std::ptrdiff_t>(best_i), size,
+                work_bridge_.begin() + static_cast<std::ptrdiff_t>(count));
+    fill_part(count, size);
+    work_bridge_[best_i] = work_bridge_[best_j];
+    std::copy(work_.begin() + static_cast<std::ptrdiff_t>(best_j + 1), work_.begin() + static_cast<std::ptrdiff_t>(count),
+              work_.begin() + static_cast<std::ptrdiff_t>(best_i + 1));
+    std::copy(work_bridge_.begin() + static_cast<std::ptrdiff_t>(best_j + 1),
+              work_bridge_.begin() + static_cast<std::ptrdiff_t>(count),
+              work_bridge_.begin() + static_cast<std::ptrdiff_t>(best_i + 1));
+    count -= size;
+  }
+  if (total.loops == 0) return whole;  // no repeat: nothing else to try
+  fill_part(0, count);
+  if (filled == 0) {
+    if (first_error.message.empty())
+      first_error.message = loop_name(hole_id) + ": the loop encloses no area (its parts are edges walked there and back)";
+    return std::unexpected(std::move(first_error));
+  }
+  return total;
+}
+
+Result<HoleFillStats> HoleFiller::fill_simple(Mesh& mesh, std::span<const Mesh::VertexHandle> loop,
+                                              std::uint16_t hole_id, const Intrinsics& intrinsics,
+                                              const HoleFillParams& params, std::span<const std::uint8_t> bridge_after) {
   HoleFillStats stats;
   const auto n = static_cast<std::int64_t>(loop.size());
   if (n > max_loop_)
@@ -123,9 +200,14 @@ Result<HoleFillStats> HoleFiller::fill(Mesh& mesh, std::span<const Mesh::VertexH
   for (const auto& t : triangles_) {
     const auto fh = mesh.add_face(loop[static_cast<std::size_t>(t[0])], loop[static_cast<std::size_t>(t[1])],
                                   loop[static_cast<std::size_t>(t[2])]);
-    if (!fh.is_valid())
-      return fail(Errc::Internal, loop_name(hole_id) + ": the mesh refused a triangle of the fill (loop not simple?)" +
-                                      "; the hole is partly filled");
+    if (!fh.is_valid()) {
+      // Taken back, so the mesh is as it was: a half-filled hole would leave
+      // faces that close nothing.
+      for (auto added : patch_) mesh.delete_face(added, false);
+      patch_.clear();
+      return fail(Errc::InvalidInput, loop_name(hole_id) + ": the mesh refused a triangle of the fill " +
+                                          "(the loop is not a simple boundary); the hole is left open");
+    }
     mesh.data(fh).hole = hole_id;
     patch_.push_back(fh);
   }
@@ -207,6 +289,10 @@ Result<void> HoleFiller::triangulate(Mesh& mesh, std::span<const Mesh::VertexHan
     const auto vh = loop[static_cast<std::size_t>(i)];
     find_all(vh.idx(), [&](int j) { if (j != i) forbid(i, j); });  // the loop passes this vertex twice
     for (auto nb : mesh.vv_range(vh)) find_all(nb.idx(), [&](int j) { forbid(i, j); });
+    // A split vertex's copies (core/vertex_split) sit at one point: an edge
+    // between them would have no length.
+    for (int j = i + 2; j < n; ++j)
+      if (at(i) == at(j)) forbid(i, j);
   }
   auto is_forbidden = [&](int i, int k) {
     const auto c = cell(i, k);
@@ -314,6 +400,9 @@ bool HoleFiller::relax(Mesh& mesh, std::uint16_t hole_id, Mesh::EdgeHandle eh) {
   // Delaunay criterion on the two triangles' own planes: the opposite angles
   // sum to more than pi exactly when d lies inside the circle through a, b, c.
   if (angle_at(a, b, c) + angle_at(a, b, d) <= std::numbers::pi + 1e-9) return false;
+  // Copies of a split vertex (core/vertex_split) share a point: an edge
+  // between them would have no length and its two faces no area.
+  if (c == d) return false;
   if (!mesh.is_flip_ok(eh)) return false;
   mesh.flip(eh);
   return true;

@@ -65,6 +65,8 @@ struct HoleFillStats {
   double max_dihedral_deg = 0;     // of the minimum-weight triangulation (before refinement)
   bool refinement_capped = false;  // refinement stopped at the vertex or face budget
   int fairing_order_used = -1;     // order kept (lower than asked when a higher one turned faces away)
+  int loops = 1;                   // simple loops the loop was split into (at vertices it passes twice)
+  int loops_left_open = 0;         // of those, not filled (the mesh refused them)
 };
 
 class HoleFiller {
@@ -77,7 +79,9 @@ class HoleFiller {
   // Errors:
   //   InvalidInput   fewer than 3 vertices, consecutive vertices not joined by
   //                  a boundary halfedge, hole_id 0, intrinsics not valid, or
-  //                  no triangulation that avoids existing edges
+  //                  no triangulation that avoids existing edges, or a
+  //                  triangle the mesh refused (the loop is not a simple
+  //                  boundary; the faces added so far are taken back)
   //   LimitExceeded  a loop longer than core.limits.max_loop_vertices, or a
   //                  fill that would exceed core.limits.max_triangles
   //   Solver         the fairing system could not be factorised (the fill is
@@ -87,11 +91,19 @@ class HoleFiller {
   // loop[i] -> loop[i+1] is a bridge edge (core/hole_loop.h) that the fill
   // creates as a side of one of its faces; the two vertices must then not be
   // joined by an edge already (unless by a boundary halfedge in loop order).
+  // A loop that passes a vertex more than once is split there into simple
+  // loops, each filled on its own with the same hole_id; the result is an
+  // error only when none of them could be filled (HoleFillStats::loops and
+  // loops_left_open count them).
   Result<HoleFillStats> fill(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, std::uint16_t hole_id,
                              const Intrinsics& intrinsics, const HoleFillParams& params = {},
                              std::span<const std::uint8_t> bridge_after = {});
 
  private:
+  // fill() for a loop that visits each vertex once.
+  Result<HoleFillStats> fill_simple(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, std::uint16_t hole_id,
+                                    const Intrinsics& intrinsics, const HoleFillParams& params,
+                                    std::span<const std::uint8_t> bridge_after);
   struct Weight {
     float min_cos;  // cosine of the largest dihedral angle: larger is better
     float area;
@@ -121,6 +133,8 @@ class HoleFiller {
   std::vector<std::pair<int, int>> loop_index_;  // (vertex idx, loop position), sorted
   std::vector<std::pair<int, int>> stack_;
   std::vector<std::array<int, 3>> triangles_;
+  std::vector<Mesh::VertexHandle> work_;    // fill(): the loop being split, then one sub-loop
+  std::vector<std::uint8_t> work_bridge_;
 
   // Refinement and fairing.
   std::vector<float> sigma_loop_;

@@ -260,6 +260,22 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
       lp.depth_mm = masked.view().at(p.x, p.y);
     }
   }
+  // On the outer outline the 5x5 median counts the empty pixels beyond it as
+  // the smallest values, so it reads the surface nearer than it is (measured:
+  // 10-30 mm on the flanks, half the visible error of an open booth). The
+  // pixel's own unfiltered depth is unbiased; it is taken when it agrees with
+  // the filtered one, so a flying or stuck pixel still gets the median's.
+  if (params.outline_raw_depth_mm > 0)
+    for (const ContourRange& c : polygons.contours) {
+      if (!c.outer) continue;
+      for (int i = c.begin; i < c.begin + c.count; ++i) {
+        LiftPoint& lp = lift_points[static_cast<std::size_t>(i)];
+        const PixelPoint q = boundary_pixel[static_cast<std::size_t>(i)];
+        if (!(lp.depth_mm > 0)) continue;
+        const float raw = capture.depth_mm.at(q.x, q.y);
+        if (raw > 0 && std::abs(raw - lp.depth_mm) <= static_cast<float>(params.outline_raw_depth_mm)) lp.depth_mm = raw;
+      }
+    }
   auto lifted = lifter.run(std::span(lift_points.data(), static_cast<std::size_t>(n_points)),
                            std::span(triangles.data(), cdt_triangles.size()), k, mesh);
   if (!lifted) return std::unexpected(lifted.error());
@@ -295,6 +311,12 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   t = Clock::now();
   auto cut = curtain.run(mesh, masked.view(), params.curtain);
   if (!cut) return std::unexpected(cut.error());
+  // Two patches touching at a vertex after the removal: one copy per fan, so
+  // the bridge walks each boundary gap on its own and the fill can attach to it.
+  auto cut_split = splitter.run(mesh);
+  if (!cut_split) return std::unexpected(cut_split.error());
+  for (const VertexSplitter::Copy& c : splitter.copies()) curtain.copy_vertex_marks(c.original, c.copy);
+  stats.vertices_split = cut_split->vertices_split;
   stats.curtain_edges = cut->curtain_edges;
   stats.curtain_faces_removed = cut->faces_deleted;
   stats.occluders = cut->occluders;
@@ -320,7 +342,7 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   stats.repair_triangles = repaired->notches_closed;
   auto split = splitter.run(mesh);
   if (!split) return std::unexpected(split.error());
-  stats.vertices_split = split->vertices_split;
+  stats.vertices_split += split->vertices_split;
   stats.vertices_left_nonmanifold = split->left;
   stats.timings[Stage::Repair] = ms_since(t);
 

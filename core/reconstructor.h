@@ -50,6 +50,10 @@ struct ReconstructParams {
   RepairParams repair;
   SmoothParams smooth;
   bool fill_holes = true;  // false: leave the holes open (for measurement)
+  // Outer silhouette vertices take their pixel's unfiltered depth when it is
+  // within this of the filtered depth (the median is biased near at the
+  // outline, see reconstructor.cpp); 0 = the filtered depth throughout.
+  int outline_raw_depth_mm = 40;
   // Stages 11-12 (texture recovery) and the kiosk preview. The preview
   // parameters are those given at construction (its image is allocated
   // then); set_params() does not change them.

@@ -6,24 +6,27 @@
 // through a vertex twice, a vertex carries two or more fans of faces that
 // share no edge there (a "bowtie"). The surface then touches itself at a
 // point; readers and later processing (normals, smoothing, UV seams) expect
-// one fan per vertex. Splitting changes no face and no position: the copy sits
-// at the same point with the same pixel, kind and occluder, and the extra
-// fan's faces (same corners otherwise, same orientation, same `hole`) are
-// re-added around it.
+// one fan per vertex, and OpenMesh refuses most faces added at such a vertex
+// (a hole fill). The Reconstructor runs it after curtain removal (so bridge
+// and fill see one boundary gap per vertex) and again after repair.
 //
 // Contract: a vertex is split when OpenMesh's is_manifold() is false for it
 // (more than one outgoing boundary halfedge). Its first fan (in OpenMesh's
-// rotation order) keeps the vertex; each further fan's faces are deleted
-// (status flag; the mesh keeps deleted elements until the capture ends) and
-// added again on a new vertex. Afterwards every live vertex is manifold,
-// unless the mesh's reserved capacity (core/mesh.h) had no room left, which
-// is counted in `left` and never reallocates.
+// rotation order) keeps the vertex; each further fan moves to a new vertex at
+// the same point with the same pixel, kind and occluder, by re-pointing the
+// fan's halfedges at it. No face, edge or halfedge is added or deleted, so
+// every face keeps its handle, corners (but the moved vertex), orientation
+// and `hole`, and per-edge marks of earlier stages stay valid. copies() lists
+// (original, copy) pairs so per-vertex marks can follow. Afterwards every
+// live vertex is manifold, unless the mesh's reserved capacity (core/mesh.h)
+// had no room left, which is counted in `left` and never reallocates.
 //
 // Fixed memory: scratch sized from Limits at construction; run() allocates
 // nothing in this code.
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "core/error.h"
@@ -35,7 +38,7 @@ namespace boothscan::core {
 struct VertexSplitStats {
   int vertices_split = 0;  // non-manifold vertices found and split
   int copies_added = 0;    // new vertices (one per extra fan)
-  int left = 0;            // non-manifold vertices not split: no reserved room, a face refused,
+  int left = 0;            // non-manifold vertices not split: no reserved room, a lone edge,
                            // or a fan walk that met a deleted face (see the .cpp)
 };
 
@@ -47,14 +50,16 @@ class VertexSplitter {
   // was built for allow.
   Result<VertexSplitStats> run(Mesh& mesh);
 
- private:
-  struct Corner {
-    Mesh::VertexHandle v[3];
-    std::uint16_t hole = 0;
+  // The copies the last run() made: (vertex split, its new copy).
+  struct Copy {
+    Mesh::VertexHandle original, copy;
   };
-  std::size_t max_vertices_, max_faces_;
-  std::vector<Mesh::FaceHandle> fan_;  // faces of the fan being moved, in rotation order
-  std::vector<Corner> corners_;        // their corners, with the vertex replaced
+  std::span<const Copy> copies() const noexcept { return copies_; }
+
+ private:
+  std::size_t max_vertices_;
+  std::vector<Mesh::HalfedgeHandle> fan_;  // outgoing halfedges of the fan being moved, in rotation order
+  std::vector<Copy> copies_;
 };
 
 }  // namespace boothscan::core

@@ -132,6 +132,55 @@ TEST(Curtain, GivesTwoBarsTheirOwnOccluderIds) {
       << "ids 1 and 2 expected, got " << left_id << " and " << right_id;
 }
 
+// A hand (1.3 m) at the end of an arm (1.6 m) in front of the body: the arm's
+// rim next to the hand is the near end of its edges to the body and the far
+// end of its edges to the hand. It is still the arm, so still an occluder:
+// counted as body it would lie on the hole's boundary, and the fill would
+// join the arm to the body behind it.
+TEST(Curtain, AVertexInFrontOfTheBodyAndBehindAHandIsOnTheOccluder) {
+  const auto scene = test_support::make_scene(
+      test_support::kSceneWidth, test_support::kSceneHeight, 60.0, [](int u, int v) -> std::uint16_t {
+        if (u >= 40 && u <= 49 && v >= 20 && v <= 27) return 1300;  // the hand
+        if (u >= 14 && u <= 49 && v >= 20 && v <= 27) return test_support::kBarDepthMm;
+        return u >= 8 && u <= 55 && v >= test_support::kBodyV0 && v <= test_support::kBodyV1 ? 1900 : 0;
+      });
+  CurtainRun run = remove_curtains(scene);
+  EXPECT_EQ(faces_joining_layers(run.mesh, 0.05), 0);
+  int rim = 0, on_occluder = 0;
+  for (auto vh : run.mesh.vertices()) {
+    const auto p = run.mesh.data(vh).pixel;
+    // The arm's top and bottom rows beside the hand (columns 36..39).
+    if (p[0] < 36 || p[0] > 39 || (p[1] != 20 && p[1] != 27)) continue;
+    ++rim;
+    on_occluder += run.mesh.data(vh).occluder != 0;
+  }
+  ASSERT_EQ(rim, 8);
+  EXPECT_EQ(on_occluder, rim) << "the arm's rim beside the hand lost its occluder id";
+}
+
+// One pixel standing 60 mm proud of a flat body (a stuck sensor pixel, or a
+// fold on a flank): its edges are steps, but a single vertex is no occluding
+// part, and cutting it out would leave a notch in the body.
+TEST(Curtain, ASinglePixelStepIsNoOccludingPart) {
+  const auto scene = test_support::make_scene(
+      test_support::kSceneWidth, test_support::kSceneHeight, 60.0, [](int u, int v) -> std::uint16_t {
+        if (u == 30 && v == 24) return 1840;
+        return u >= 8 && u <= 55 && v >= test_support::kBodyV0 && v <= test_support::kBodyV1 ? 1900 : 0;
+      });
+  CurtainRun run = remove_curtains(scene);
+  EXPECT_EQ(run.stats.curtain_edges, 0);
+  EXPECT_EQ(run.stats.faces_deleted, 0);
+  EXPECT_EQ(run.stats.occluders, 0);
+  EXPECT_EQ(run.stats.parts_dropped, 1);
+  EXPECT_GT(run.stats.curtain_edges_kept_as_surface, 0);
+
+  CurtainParams every_group;
+  every_group.min_part_vertices = 1;
+  CurtainRun cut = remove_curtains(scene, every_group);
+  EXPECT_GT(cut.stats.curtain_edges, 0) << "with every group a part, the pixel's edges are cut";
+  EXPECT_EQ(cut.stats.occluders, 1);
+}
+
 TEST(Curtain, ComparesVariantsOnTheTestScenes) {
   // Prints the measurement behind CurtainParams' defaults: curtain faces left
   // (faces joining layers), edges removed on a ramp, faces removed.

@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <ctime>
 #include <new>
 #include <vector>
@@ -59,6 +61,8 @@ struct Scene {
   int cells = 40;
   float step_px = 2.f;
   float hole_px = 12.f;
+  // When set: the grid points (row, column) without depth, instead of hole_px.
+  std::function<bool(int, int)> hole_at;
   Intrinsics k;
   Scene() {
     k.fx = k.fy = 300;
@@ -76,7 +80,7 @@ void build(const Scene& s, const Surface& surface, Lifter& lifter, Mesh& mesh) {
       const float u = static_cast<float>(s.k.cx) + (c - s.cells / 2) * s.step_px;
       const float v = static_cast<float>(s.k.cy) + (r - s.cells / 2) * s.step_px;
       const double du = u - s.k.cx, dv = v - s.k.cy;
-      const bool hole = std::hypot(du, dv) < s.hole_px;
+      const bool hole = s.hole_at ? s.hole_at(r, c) : std::hypot(du, dv) < s.hole_px;
       const double z = surface.depth(du / s.k.fx, dv / s.k.fy);
       points.push_back({u, v, hole ? 0.f : static_cast<float>(z * 1000.0), VertexKind::Sample});
     }
@@ -333,6 +337,92 @@ TEST(HoleFill, RejectsAVertexSequenceThatIsNotABoundaryLoop) {
   EXPECT_EQ(r.error().code, Errc::InvalidInput) << r.error().message;
   EXPECT_EQ(mesh.n_faces(), faces);
   EXPECT_FALSE(filler.fill(mesh, std::span(loop).first(2), 1, scene.k));
+}
+
+// A plane as a 10x10 grid, 8 px apart, with two grid points without depth two
+// cells apart on the diagonal: each takes its one-ring of faces, and the two
+// hexagonal holes touch at the grid point between them, which is left with
+// two fans (a pinch). Returns that vertex.
+Mesh::VertexHandle build_pinched_holes(Scene& scene, Lifter& lifter, Mesh& mesh) {
+  scene.cells = 10;
+  scene.step_px = 8.f;
+  scene.hole_at = [](int r, int c) { return (r == 4 && c == 4) || (r == 6 && c == 6); };
+  build(scene, Surface{}, lifter, mesh);
+  return lifter.vertex_of_point()[static_cast<std::size_t>(5 * (scene.cells + 1) + 5)];
+}
+
+// The two holes of build_pinched_holes(): OpenMesh links the boundary through
+// the pinch either as one loop passing it twice or as two loops that both
+// pass it; whichever, every hole must close, with faces that have area, and
+// leave the outer boundary alone.
+TEST(HoleFill, ClosesTwoHolesThatTouchAtOneVertex) {
+  const Limits limits = test_limits();
+  Mesh mesh;
+  reserve_mesh(mesh, limits);
+  Lifter lifter(limits);
+  HoleFiller filler(limits);
+  Scene scene;
+  const auto pinch = build_pinched_holes(scene, lifter, mesh);
+  ASSERT_FALSE(mesh.is_manifold(pinch)) << "the test mesh must pinch between the two holes";
+
+  auto loops = boundary_loops(mesh);
+  ASSERT_GE(loops.size(), 2u);
+  std::sort(loops.begin(), loops.end(), [](const Loop& a, const Loop& b) { return a.size() > b.size(); });
+  const std::size_t outer = loops.front().size();
+  std::uint16_t id = 0;
+  for (std::size_t i = 1; i < loops.size(); ++i) {
+    auto r = filler.fill(mesh, loops[i], ++id, scene.k, HoleFillParams{.refine = false});
+    ASSERT_TRUE(r) << "loop " << i << " of " << loops[i].size() << " vertices: " << r.error().message;
+    EXPECT_EQ(r->loops_left_open, 0);
+  }
+  const auto after = boundary_loops(mesh);
+  ASSERT_EQ(after.size(), 1u) << "a hole is left open";
+  EXPECT_EQ(after.front().size(), outer);
+  int filled = 0;
+  for (auto f : mesh.faces()) {
+    if (mesh.status(f).deleted() || mesh.data(f).hole == 0) continue;
+    ++filled;
+    EXPECT_GT(mesh.calc_face_area(f), 1e-9) << "face " << f.idx() << " has no area";
+  }
+  EXPECT_EQ(filled, 8) << "each hole has 6 corners: 4 triangles";
+  for (auto v : mesh.vertices()) EXPECT_TRUE(mesh.is_manifold(v)) << "vertex " << v.idx();
+}
+
+// The same two holes handed over as one loop that passes the pinch twice, as
+// the bridge stage can produce: the fill must split it there and close both,
+// or leave the mesh as it was, never half a patch.
+TEST(HoleFill, SplitsALoopThatPassesAVertexTwiceIntoTheHolesItJoins) {
+  const Limits limits = test_limits();
+  Mesh mesh;
+  reserve_mesh(mesh, limits);
+  Lifter lifter(limits);
+  HoleFiller filler(limits);
+  Scene scene;
+  const auto pinch = build_pinched_holes(scene, lifter, mesh);
+  // Each hole's boundary from the pinch round to it again, one after the other.
+  Loop joined;
+  for (auto h : mesh.voh_range(pinch)) {
+    if (!mesh.is_boundary(h)) continue;
+    for (auto g = h;; g = mesh.next_halfedge_handle(g)) {
+      joined.push_back(mesh.from_vertex_handle(g));
+      if (mesh.to_vertex_handle(g) == pinch) break;
+    }
+  }
+  ASSERT_EQ(joined.size(), 12u) << "two hexagons through the pinch";
+  const std::size_t faces_before = mesh.n_faces();
+
+  auto r = filler.fill(mesh, joined, 1, scene.k, HoleFillParams{.refine = false});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->loops_left_open, 0);
+  int filled = 0;
+  for (auto f : mesh.faces()) {
+    if (mesh.status(f).deleted()) continue;
+    EXPECT_GT(mesh.calc_face_area(f), 1e-9) << "face " << f.idx() << " has no area";
+    filled += mesh.data(f).hole == 1;
+  }
+  EXPECT_EQ(filled, 8) << "two hexagons, 4 triangles each";
+  EXPECT_EQ(boundary_loops(mesh).size(), 1u) << "a hole is left open";
+  EXPECT_GE(mesh.n_faces(), faces_before + 8);
 }
 
 TEST(HoleFill, WarmFillsAllocateTheSameAmountAndNothingWithoutTheSolver) {

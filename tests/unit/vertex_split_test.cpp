@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <set>
 #include <vector>
 
@@ -122,6 +123,49 @@ TEST(VertexSplit, GivesEachExtraFanOfABowtieItsOwnCopyOfTheVertex) {
     EXPECT_EQ(centre, centre_of_fan[fan]) << "face " << f.idx() << " of fan " << fan;
   }
   EXPECT_NE(centre_of_fan[0], centre_of_fan[1]) << "the two fans still share a vertex";
+}
+
+// Later stages keep per-edge and per-face marks by handle (the curtain
+// stage's was-boundary flags, the fill's hole ids): the split must move the
+// fan, not rebuild it. And the boundary must still be walkable: every
+// boundary halfedge leads to one that starts where it ends.
+TEST(VertexSplit, MovesEachFanWithoutAddingOrDeletingAFaceOrAnEdge) {
+  Bowtie b = make_bowtie(3, 2);
+  const std::size_t faces = b.mesh.n_faces(), edges = b.mesh.n_edges(), vertices = b.mesh.n_vertices();
+  std::vector<std::array<int, 3>> corners_before;
+  for (auto f : b.mesh.faces()) {
+    std::array<int, 3> c{};
+    int k = 0;
+    for (auto v : b.mesh.fv_range(f)) c[static_cast<std::size_t>(k++)] = v.idx();
+    corners_before.push_back(c);
+  }
+  VertexSplitter splitter(split_limits());
+  auto stats = splitter.run(b.mesh);
+  ASSERT_TRUE(stats) << stats.error().message;
+  EXPECT_EQ(stats->copies_added, 2);
+  EXPECT_EQ(b.mesh.n_faces(), faces);
+  EXPECT_EQ(b.mesh.n_edges(), edges);
+  EXPECT_EQ(b.mesh.n_vertices(), vertices + 2);
+  ASSERT_EQ(splitter.copies().size(), 2u);
+  for (const auto& c : splitter.copies()) EXPECT_EQ(c.original, b.centre);
+  for (auto f : b.mesh.faces()) {
+    EXPECT_FALSE(b.mesh.status(f).deleted()) << "face " << f.idx();
+    int k = 0;
+    for (auto v : b.mesh.fv_range(f)) {
+      const int before = corners_before[static_cast<std::size_t>(f.idx())][static_cast<std::size_t>(k++)];
+      if (before != b.centre.idx()) EXPECT_EQ(v.idx(), before) << "face " << f.idx() << " changed a rim corner";
+    }
+  }
+  int boundary = 0;
+  for (auto h : b.mesh.halfedges()) {
+    if (!b.mesh.is_boundary(h)) continue;
+    ++boundary;
+    const auto next = b.mesh.next_halfedge_handle(h);
+    EXPECT_TRUE(b.mesh.is_boundary(next)) << "halfedge " << h.idx();
+    EXPECT_EQ(b.mesh.from_vertex_handle(next), b.mesh.to_vertex_handle(h)) << "halfedge " << h.idx();
+  }
+  EXPECT_EQ(boundary, 3 * 4) << "three fans of two triangles: four boundary halfedges each";
+  EXPECT_EQ(non_manifold_vertices(b.mesh), 0);
 }
 
 TEST(VertexSplit, SplitsAVertexWithThreeFansIntoThree) {
