@@ -153,7 +153,9 @@ TEST(VertexSplit, MovesEachFanWithoutAddingOrDeletingAFaceOrAnEdge) {
     int k = 0;
     for (auto v : b.mesh.fv_range(f)) {
       const int before = corners_before[static_cast<std::size_t>(f.idx())][static_cast<std::size_t>(k++)];
-      if (before != b.centre.idx()) EXPECT_EQ(v.idx(), before) << "face " << f.idx() << " changed a rim corner";
+      if (before != b.centre.idx()) {
+        EXPECT_EQ(v.idx(), before) << "face " << f.idx() << " changed a rim corner";
+      }
     }
   }
   int boundary = 0;
