@@ -127,8 +127,7 @@ bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2
 void CurtainRemover::copy_vertex_marks(Mesh::VertexHandle from, Mesh::VertexHandle to) noexcept {
   const auto f = static_cast<std::size_t>(from.idx()), t = static_cast<std::size_t>(to.idx());
   if (!from.is_valid() || !to.is_valid() || f >= behind_.size() || t >= behind_.size()) return;
-  behind_[t] = behind_[f];
-  side_[t] = side_[f];
+  behind_[t] = behind_[f];  // the bridge's only per-vertex mark; side_ is run()'s own scratch
 }
 
 int CurtainRemover::find_root(int v) {

@@ -342,28 +342,32 @@ TEST(HoleFill, RejectsAVertexSequenceThatIsNotABoundaryLoop) {
 // A plane as a 10x10 grid, 8 px apart, with two grid points without depth two
 // cells apart on the diagonal: each takes its one-ring of faces, and the two
 // hexagonal holes touch at the grid point between them, which is left with
-// two fans (a pinch). Returns that vertex.
-Mesh::VertexHandle build_pinched_holes(Scene& scene, Lifter& lifter, Mesh& mesh) {
-  scene.cells = 10;
-  scene.step_px = 8.f;
-  scene.hole_at = [](int r, int c) { return (r == 4 && c == 4) || (r == 6 && c == 6); };
-  build(scene, Surface{}, lifter, mesh);
-  return lifter.vertex_of_point()[static_cast<std::size_t>(5 * (scene.cells + 1) + 5)];
-}
+// two fans (a pinch): `pinch`.
+struct PinchedHoles {
+  Limits limits = test_limits();
+  Mesh mesh;
+  Lifter lifter{limits};
+  HoleFiller filler{limits};
+  Scene scene;
+  Mesh::VertexHandle pinch;
+  PinchedHoles() {
+    reserve_mesh(mesh, limits);
+    scene.cells = 10;
+    scene.step_px = 8.f;
+    scene.hole_at = [](int r, int c) { return (r == 4 && c == 4) || (r == 6 && c == 6); };
+    build(scene, Surface{}, lifter, mesh);
+    pinch = lifter.vertex_of_point()[static_cast<std::size_t>(5 * (scene.cells + 1) + 5)];
+  }
+};
 
-// The two holes of build_pinched_holes(): OpenMesh links the boundary through
+// The two holes of PinchedHoles: OpenMesh links the boundary through
 // the pinch either as one loop passing it twice or as two loops that both
 // pass it; whichever, every hole must close, with faces that have area, and
 // leave the outer boundary alone.
 TEST(HoleFill, ClosesTwoHolesThatTouchAtOneVertex) {
-  const Limits limits = test_limits();
-  Mesh mesh;
-  reserve_mesh(mesh, limits);
-  Lifter lifter(limits);
-  HoleFiller filler(limits);
-  Scene scene;
-  const auto pinch = build_pinched_holes(scene, lifter, mesh);
-  ASSERT_FALSE(mesh.is_manifold(pinch)) << "the test mesh must pinch between the two holes";
+  PinchedHoles p;
+  Mesh& mesh = p.mesh;
+  ASSERT_FALSE(mesh.is_manifold(p.pinch)) << "the test mesh must pinch between the two holes";
 
   auto loops = boundary_loops(mesh);
   ASSERT_GE(loops.size(), 2u);
@@ -371,7 +375,7 @@ TEST(HoleFill, ClosesTwoHolesThatTouchAtOneVertex) {
   const std::size_t outer = loops.front().size();
   std::uint16_t id = 0;
   for (std::size_t i = 1; i < loops.size(); ++i) {
-    auto r = filler.fill(mesh, loops[i], ++id, scene.k, HoleFillParams{.refine = false});
+    auto r = p.filler.fill(mesh, loops[i], ++id, p.scene.k, HoleFillParams{.refine = false});
     ASSERT_TRUE(r) << "loop " << i << " of " << loops[i].size() << " vertices: " << r.error().message;
     EXPECT_EQ(r->loops_left_open, 0);
   }
@@ -392,26 +396,21 @@ TEST(HoleFill, ClosesTwoHolesThatTouchAtOneVertex) {
 // the bridge stage can produce: the fill must split it there and close both,
 // or leave the mesh as it was, never half a patch.
 TEST(HoleFill, SplitsALoopThatPassesAVertexTwiceIntoTheHolesItJoins) {
-  const Limits limits = test_limits();
-  Mesh mesh;
-  reserve_mesh(mesh, limits);
-  Lifter lifter(limits);
-  HoleFiller filler(limits);
-  Scene scene;
-  const auto pinch = build_pinched_holes(scene, lifter, mesh);
+  PinchedHoles p;
+  Mesh& mesh = p.mesh;
   // Each hole's boundary from the pinch round to it again, one after the other.
   Loop joined;
-  for (auto h : mesh.voh_range(pinch)) {
+  for (auto h : mesh.voh_range(p.pinch)) {
     if (!mesh.is_boundary(h)) continue;
     for (auto g = h;; g = mesh.next_halfedge_handle(g)) {
       joined.push_back(mesh.from_vertex_handle(g));
-      if (mesh.to_vertex_handle(g) == pinch) break;
+      if (mesh.to_vertex_handle(g) == p.pinch) break;
     }
   }
   ASSERT_EQ(joined.size(), 12u) << "two hexagons through the pinch";
   const std::size_t faces_before = mesh.n_faces();
 
-  auto r = filler.fill(mesh, joined, 1, scene.k, HoleFillParams{.refine = false});
+  auto r = p.filler.fill(mesh, joined, 1, p.scene.k, HoleFillParams{.refine = false});
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->loops_left_open, 0);
   int filled = 0;
