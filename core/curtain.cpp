@@ -39,6 +39,8 @@ CurtainRemover::CurtainRemover(const Limits& limits) : otsu_(256) {
   side_.resize(max_vertices_);
   parent_.resize(max_vertices_);
   parts_.reserve(max_vertices_);
+  anchors_.reserve(max_vertices_);
+  join_.reserve(max_vertices_);
   // A profile spans at most the image diagonal plus both margins.
   const auto samples = static_cast<std::size_t>(limits.max_width + limits.max_height + 2 * kMaxMarginPx + 4);
   profile_.reserve(samples);
@@ -139,7 +141,7 @@ int CurtainRemover::find_root(int v) {
   return v;
 }
 
-void CurtainRemover::label_occluders(Mesh& mesh, int min_part_vertices, CurtainStats& stats) {
+void CurtainRemover::label_occluders(Mesh& mesh, const CurtainParams& params, CurtainStats& stats) {
   auto unite = [this](int a, int b) {
     a = find_root(a);
     b = find_root(b);
@@ -189,15 +191,19 @@ void CurtainRemover::label_occluders(Mesh& mesh, int min_part_vertices, CurtainS
   // A "part" of one or two near-side vertices is a step on the body's own
   // flank (a grazing surface the step test cannot tell from a jump), not an
   // arm: it would cut a notch and break the hole's boundary chain there.
-  // Such parts get no id; run() keeps their edges as surface.
+  // Such parts get no id and run() keeps their edges as surface, unless they
+  // are fragments of a part's rim (join_fragments).
   std::size_t keep = 0;
-  while (keep < parts_.size() && parts_[keep].first >= min_part_vertices) ++keep;
-  for (std::size_t k = keep; k < parts_.size(); ++k) parent_[static_cast<std::size_t>(parts_[k].second)] = kDroppedPart;
-  stats.parts_dropped = static_cast<int>(parts_.size() - keep);
+  while (keep < parts_.size() && parts_[keep].first >= params.min_part_vertices) ++keep;
+  // From here a root's parent slot holds -(index + 1) of its part in parts_
+  // (negative, so a walk up the tree stops there): find_root is done with.
+  for (std::size_t k = 0; k < parts_.size(); ++k)
+    parent_[static_cast<std::size_t>(parts_[k].second)] = -static_cast<int>(k + 1);
+  join_fragments(mesh, keep, params.join_part_mm * 1e-3, stats);
   parts_.resize(keep);
   stats.occluders = static_cast<int>(parts_.size());
   stats.occluders_truncated = parts_.size() > 255;
-  // The root's parent slot now holds its id (negated so find_root stops).
+  // The root's parent slot now holds its id.
   for (std::size_t k = 0; k < parts_.size(); ++k)
     parent_[static_cast<std::size_t>(parts_[k].second)] = -static_cast<int>(std::min<std::size_t>(k + 1, 255));
   for (auto vh : mesh.vertices()) {
@@ -210,6 +216,37 @@ void CurtainRemover::label_occluders(Mesh& mesh, int min_part_vertices, CurtainS
       continue;
     }
     mesh.data(vh).occluder = static_cast<std::uint8_t>(-parent_[static_cast<std::size_t>(v)]);
+  }
+}
+
+void CurtainRemover::join_fragments(const Mesh& mesh, std::size_t keep, double join_m, CurtainStats& stats) {
+  auto part_of = [this](int v) {
+    while (parent_[static_cast<std::size_t>(v)] >= 0) v = parent_[static_cast<std::size_t>(v)];
+    return static_cast<std::size_t>(-parent_[static_cast<std::size_t>(v)] - 1);
+  };
+  // Each small group goes to the part with the nearest near-side vertex, if
+  // that is within join_m. Only kept parts are anchors, so a group never
+  // joins another small group and no chain of fragments creeps along a flank.
+  anchors_.clear();
+  join_.assign(parts_.size(), {static_cast<float>(join_m), -1});  // capacity: max_vertices_
+  if (keep < parts_.size() && join_m > 0) {
+    for (auto vh : mesh.vertices())
+      if (side_[static_cast<std::size_t>(vh.idx())] == 1 && part_of(vh.idx()) < keep) anchors_.push_back(vh.idx());
+    for (auto vh : mesh.vertices()) {
+      if (side_[static_cast<std::size_t>(vh.idx())] != 1) continue;
+      const std::size_t k = part_of(vh.idx());
+      if (k < keep) continue;
+      for (int a : anchors_) {
+        const auto d = static_cast<float>((mesh.point(vh) - mesh.point(Mesh::VertexHandle(a))).norm());
+        if (d < join_[k].first) join_[k] = {d, parts_[part_of(a)].second};
+      }
+    }
+  }
+  for (std::size_t k = keep; k < parts_.size(); ++k) {
+    const bool joined = join_[k].second >= 0;
+    // A joined group's root hangs under the part's root and takes its id.
+    parent_[static_cast<std::size_t>(parts_[k].second)] = joined ? join_[k].second : kDroppedPart;
+    ++(joined ? stats.parts_joined : stats.parts_dropped);
   }
 }
 
@@ -274,7 +311,7 @@ Result<CurtainStats> CurtainRemover::run(Mesh& mesh, DepthView depth, const Curt
     side_[static_cast<std::size_t>(near_v.idx())] = 1;
   }
   stats.curtain_edges = static_cast<int>(curtain_.size());
-  label_occluders(mesh, params.min_part_vertices, stats);
+  label_occluders(mesh, params, stats);
   // Edges whose near end is on a dropped part stay surface.
   if (stats.parts_dropped > 0) {
     std::size_t kept = 0;

@@ -16,7 +16,9 @@
 // trait `occluder` = the id (1..255) of their occluding part: connected
 // groups of near-side vertices, numbered by decreasing size (parts past 255
 // share 255; stats say so). Groups of fewer than min_part_vertices are not
-// parts: their edges are not removed. Every other vertex gets occluder 0.
+// parts: their edges are not removed, unless the group lies within
+// join_part_mm of a part (a fragment of its rim). Every other vertex gets
+// occluder 0.
 //
 // Deletion: elements are deleted with OpenMesh status flags and NOT garbage
 // collected (garbage_collection() reallocates and renumbers handles). Later
@@ -73,6 +75,12 @@ struct CurtainParams {
   // scenes: one or two vertices each along the outline and the feet) and
   // their edges stay surface. 1 = every group is a part.
   int min_part_vertices = 3;
+  // ... unless the group lies within join_part_mm (3D, between near-side
+  // vertices) of a part: then it is a fragment of that part's rim, which a
+  // sparse sampling breaks up (measured: the arm's rim at 720x486 falls into
+  // groups of one or two vertices 42-66 mm from the arm's main group; the
+  // flank steps are further from any part). 0 = never join.
+  double join_part_mm = 50.0;
 };
 
 struct CurtainStats {
@@ -85,7 +93,8 @@ struct CurtainStats {
   int faces_deleted = 0;
   int occluders = 0;        // occluding parts found (ids 1..min(occluders, 255))
   bool occluders_truncated = false;  // more than 255 parts: the rest share id 255
-  int parts_dropped = 0;                   // groups under min_part_vertices: not occluders
+  int parts_joined = 0;                    // groups under min_part_vertices joined to a part near them
+  int parts_dropped = 0;                   // the other small groups: not occluders
   int curtain_edges_kept_as_surface = 0;   // their edges (not in curtain_edges)
 };
 
@@ -127,7 +136,8 @@ class CurtainRemover {
 
  private:
   int find_root(int v);
-  void label_occluders(Mesh& mesh, int min_part_vertices, CurtainStats& stats);
+  void label_occluders(Mesh& mesh, const CurtainParams& params, CurtainStats& stats);
+  void join_fragments(const Mesh& mesh, std::size_t keep, double join_m, CurtainStats& stats);
 
   std::size_t max_vertices_, max_edges_;
   OtsuThreshold otsu_;
@@ -138,6 +148,8 @@ class CurtainRemover {
   std::vector<std::uint8_t> side_;  // per vertex: 1 near, 2 far endpoint of a curtain edge
   std::vector<int> parent_;         // union-find over near-side vertices
   std::vector<std::pair<int, int>> parts_;  // (size, root) per occluding part
+  std::vector<int> anchors_;                // near-side vertices of the parts kept
+  std::vector<std::pair<float, int>> join_; // per small group: (distance, root) of the nearest part
   std::vector<float> profile_, diffs_;      // step test scratch
 };
 
