@@ -391,11 +391,14 @@ void Reconstructor::Impl::fill_holes(const Intrinsics& k) {
   for (const BoundaryLoop& loop : bridge.loops()) {
     ++hole_id;
     auto filled = filler.fill(mesh, loop.vertices, hole_id, k, params.fill, loop.bridge_after);
+    // Each outcome is counted (and so reported in scan.json).
     if (filled) {
       ++stats.holes_filled;
+      stats.holes_partly_filled += filled->loops_left_open > 0;
     } else if (filled.error().code == Errc::LimitExceeded) {
-      // Reported in the stats (and so in scan.json); the hole stays open.
       ++stats.holes_too_long;
+    } else {
+      ++stats.holes_left_open;
     }
   }
 }

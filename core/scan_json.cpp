@@ -108,6 +108,8 @@ std::string scan_json_text(const ScanMeta& meta) {
   counts["curtain_edges"] = s.curtain_edges;
   counts["holes"] = s.holes;
   counts["holes_filled"] = s.holes_filled;
+  counts["holes_partly_filled"] = s.holes_partly_filled;
+  counts["holes_left_open"] = s.holes_left_open;
   counts["holes_too_long"] = s.holes_too_long;
   counts["occluders"] = s.occluders;
   counts["samples"] = s.samples;

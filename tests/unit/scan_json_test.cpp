@@ -30,7 +30,11 @@ ScanMeta sample_meta() {
   m.stats.vertices = 1234;
   m.stats.faces = 2345;
   m.stats.curtain_edges = 56;
-  m.stats.holes = 2;
+  m.stats.holes = 4;
+  m.stats.holes_filled = 2;
+  m.stats.holes_partly_filled = 1;
+  m.stats.holes_left_open = 1;
+  m.stats.holes_too_long = 1;
   m.occlusion_frame = 7;
   return m;
 }
@@ -55,7 +59,11 @@ TEST(ScanJson, HasEveryStageTimingCountsVersionAndTime) {
   EXPECT_EQ(j["counts"]["vertices"], 1234);
   EXPECT_EQ(j["counts"]["faces"], 2345);
   EXPECT_EQ(j["counts"]["curtain_edges"], 56);
-  EXPECT_EQ(j["counts"]["holes"], 2);
+  EXPECT_EQ(j["counts"]["holes"], 4);
+  EXPECT_EQ(j["counts"]["holes_filled"], 2);
+  EXPECT_EQ(j["counts"]["holes_partly_filled"], 1) << "a hole filled only in part says so";
+  EXPECT_EQ(j["counts"]["holes_left_open"], 1);
+  EXPECT_EQ(j["counts"]["holes_too_long"], 1);
   EXPECT_EQ(j["counts"]["occlusion_frame"], 7);
 }
 
