@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <numbers>
 #include <string>
+
+#include <OpenMesh/Core/System/omstream.hh>
 
 namespace boothscan::core {
 namespace {
@@ -41,6 +44,10 @@ HoleFiller::HoleFiller(const Limits& limits)
     : max_loop_(std::max(3, std::min(limits.max_loop_vertices, 65535))),
       max_new_vertices_(2 * std::max(3, limits.max_loop_vertices)),
       max_faces_(limits.max_triangles) {
+  // Once per process, before any run() (the flag orders the write before
+  // every later construction on any thread).
+  static std::once_flag quiet_openmesh;
+  std::call_once(quiet_openmesh, [] { ::omerr().disable(); });
   const auto n = static_cast<std::size_t>(max_loop_);
   const std::size_t cells = n * (n - 1) / 2;
   min_cos_.resize(cells);

@@ -71,7 +71,11 @@ struct HoleFillStats {
 
 class HoleFiller {
  public:
-  // Throws std::bad_alloc only (construction is start-up).
+  // Throws std::bad_alloc only (construction is start-up). The first
+  // construction in the process switches OpenMesh's error stream (omerr) off:
+  // OpenMesh writes a line to stderr for every face it refuses, and fill()
+  // refuses such patches itself and reports them in HoleFillStats, so in a
+  // daemon's journal the line would only alarm.
   explicit HoleFiller(const Limits& limits);
 
   // Fills the loop `loop` (see the header comment for its orientation) of

@@ -11,6 +11,7 @@
 #include <functional>
 #include <ctime>
 #include <new>
+#include <string>
 #include <vector>
 
 #include "core/lift.h"
@@ -410,7 +411,12 @@ TEST(HoleFill, SplitsALoopThatPassesAVertexTwiceIntoTheHolesItJoins) {
   ASSERT_EQ(joined.size(), 12u) << "two hexagons through the pinch";
   const std::size_t faces_before = mesh.n_faces();
 
+  // The whole loop is refused first (OpenMesh cannot link the pinch twice);
+  // the fill handles that itself, so OpenMesh's own complaint stays quiet.
+  ::testing::internal::CaptureStderr();
   auto r = p.filler.fill(mesh, joined, 1, p.scene.k, HoleFillParams{.refine = false});
+  const std::string stderr_text = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(stderr_text, "") << "OpenMesh wrote to stderr";
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->loops_left_open, 0);
   int filled = 0;
