@@ -20,6 +20,7 @@
 
 #include "core/frame.h"
 #include "core/limits.h"
+#include "core/source_rule.h"
 
 namespace boothscan::config {
 
@@ -158,34 +159,47 @@ struct RingConfig {
 
 // Parameters of the pipeline stages (DESIGN.md §3), one table per stage under
 // [core.<stage>]; a stage's own parameter struct is filled from its table.
+// Each default is the core stage's own default (core::ReconstructParams{}),
+// the values the quality figures are measured with; tests/unit/
+// worker_params_test.cpp holds them equal.
 struct FilterConfig {
   int near_mm = 300;         // depth range gate, 0..65535, < far_mm
-  int far_mm = 3000;
+  int far_mm = 4000;
   friend bool operator==(const FilterConfig&, const FilterConfig&) = default;
 };
 
 struct SegmentConfig {
-  int background_tolerance_mm = 50;  // nearer than the background by this = person, 1..2000
+  int far_mm = 3000;                 // the person is nearer than this, 1..65535, > filter.near_mm
+  int background_tolerance_mm = 30;  // nearer than the background by this = person, 1..2000
+                                     // (grows with depth: 10 mm per m^2 of the background's depth)
   friend bool operator==(const SegmentConfig&, const SegmentConfig&) = default;
 };
 
 struct SampleConfig {
   int min_block_px = 4;        // smallest quadtree block, 1..256, <= max_block_px
-  int max_block_px = 32;       // largest quadtree block, 1..1024
-  int depth_tolerance_mm = 10; // a block splits while its depth variation exceeds this, 0..1000
+  int max_block_px = 32;       // largest quadtree block, 1..256, min_block_px times a power of two
+  int depth_tolerance_mm = 15; // a block splits while its depth variation exceeds this, 0..1000
   friend bool operator==(const SampleConfig&, const SampleConfig&) = default;
 };
 
 struct SilhouetteConfig {
-  int resample_px = 4;  // spacing of constraint points along the contour, 1..64
+  int resample_px = 4;  // spacing of constraint points along the contour, 1..16
   friend bool operator==(const SilhouetteConfig&, const SilhouetteConfig&) = default;
 };
 
 struct SmoothConfig {
-  int taubin_iterations = 5;    // 0..100, 0 = off
+  int taubin_iterations = 4;    // 0..100, 0 = off
   double taubin_lambda = 0.5;   // 0.01..1
   double taubin_mu = -0.53;     // -1..-0.01, with -mu > lambda (no shrinkage)
   friend bool operator==(const SmoothConfig&, const SmoothConfig&) = default;
+};
+
+struct TrackConfig {
+  // Where a recovered face's colour comes from: "visibility" (per face, the
+  // latest frame whose depth sees it), "scout" (the paper's scouting point, one
+  // frame per hole) or "displacement" (colour only).
+  core::SourceRule source_rule = core::SourceRule::Visibility;
+  friend bool operator==(const TrackConfig&, const TrackConfig&) = default;
 };
 
 struct CoreConfig {
@@ -195,6 +209,7 @@ struct CoreConfig {
   SampleConfig sample;
   SilhouetteConfig silhouette;
   SmoothConfig smooth;
+  TrackConfig track;
   friend bool operator==(const CoreConfig&, const CoreConfig&) = default;
 };
 

@@ -309,6 +309,9 @@ Field line_field(std::string_view key, Acc acc) {
       BareWord::StringIfNotToml};
 }
 
+const std::vector<Choice<core::SourceRule>> kSourceRules = {{"visibility", core::SourceRule::Visibility},
+                                                             {"scout", core::SourceRule::Scout},
+                                                             {"displacement", core::SourceRule::Displacement}};
 const std::vector<Choice<Backend>> kDepthBackends = {{"v4l2", Backend::V4l2}, {"replay", Backend::Replay}};
 const std::vector<Choice<Backend>> kColorBackends = {
     {"v4l2", Backend::V4l2}, {"libcamera", Backend::Libcamera}, {"replay", Backend::Replay}};
@@ -416,14 +419,16 @@ std::vector<Field> build_fields() {
   f.push_back(int_field("core.limits.max_holes", AT(core.limits.max_holes), 0, 1024));
   f.push_back(int_field("core.filter.near_mm", AT(core.filter.near_mm), 0, 65535));
   f.push_back(int_field("core.filter.far_mm", AT(core.filter.far_mm), 0, 65535));
+  f.push_back(int_field("core.segment.far_mm", AT(core.segment.far_mm), 1, 65535));
   f.push_back(int_field("core.segment.background_tolerance_mm", AT(core.segment.background_tolerance_mm), 1, 2000));
   f.push_back(int_field("core.sample.min_block_px", AT(core.sample.min_block_px), 1, 256));
-  f.push_back(int_field("core.sample.max_block_px", AT(core.sample.max_block_px), 1, 1024));
+  f.push_back(int_field("core.sample.max_block_px", AT(core.sample.max_block_px), 1, 256));
   f.push_back(int_field("core.sample.depth_tolerance_mm", AT(core.sample.depth_tolerance_mm), 0, 1000));
-  f.push_back(int_field("core.silhouette.resample_px", AT(core.silhouette.resample_px), 1, 64));
+  f.push_back(int_field("core.silhouette.resample_px", AT(core.silhouette.resample_px), 1, 16));
   f.push_back(int_field("core.smooth.taubin_iterations", AT(core.smooth.taubin_iterations), 0, 100));
   f.push_back(double_field("core.smooth.taubin_lambda", AT(core.smooth.taubin_lambda), 0.01, 1.0));
   f.push_back(double_field("core.smooth.taubin_mu", AT(core.smooth.taubin_mu), -1.0, -0.01));
+  f.push_back(enum_field("core.track.source_rule", AT(core.track.source_rule), kSourceRules, "source rule"));
 
   f.push_back(path_field("storage.scans_dir", AT(storage.scans_dir)));
   f.push_back(path_field("storage.state_dir", AT(storage.state_dir)));
@@ -607,10 +612,25 @@ Result<void> check(const Config& c, const std::function<std::string(std::string_
     return invalid("core.filter.near_mm", std::to_string(c.core.filter.near_mm) +
                                               " must be less than core.filter.far_mm (" +
                                               std::to_string(c.core.filter.far_mm) + ")");
+  if (c.core.segment.far_mm <= c.core.filter.near_mm)
+    return invalid("core.segment.far_mm", std::to_string(c.core.segment.far_mm) +
+                                              " must be more than core.filter.near_mm (" +
+                                              std::to_string(c.core.filter.near_mm) + ")");
   if (c.core.sample.min_block_px > c.core.sample.max_block_px)
     return invalid("core.sample.min_block_px", std::to_string(c.core.sample.min_block_px) +
                                                    " exceeds core.sample.max_block_px (" +
                                                    std::to_string(c.core.sample.max_block_px) + ")");
+  // The quadtree halves a block down to the smallest: the sizes differ by a
+  // power of two (the sample stage refuses every capture otherwise).
+  {
+    int block = c.core.sample.min_block_px;
+    while (block < c.core.sample.max_block_px) block *= 2;
+    if (block != c.core.sample.max_block_px)
+      return invalid("core.sample.max_block_px", std::to_string(c.core.sample.max_block_px) +
+                                                     " must be core.sample.min_block_px (" +
+                                                     std::to_string(c.core.sample.min_block_px) +
+                                                     ") times a power of two");
+  }
   if (-c.core.smooth.taubin_mu <= c.core.smooth.taubin_lambda)
     return invalid("core.smooth.taubin_mu", number_text(c.core.smooth.taubin_mu) +
                                                 ": -mu must exceed core.smooth.taubin_lambda (" +

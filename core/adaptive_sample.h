@@ -25,8 +25,8 @@ namespace boothscan::core {
 struct SampleParams {
   int min_block_px = 4;             // config: core.sample.min_block_px, >= 1
   int max_block_px = 32;            // config: core.sample.max_block_px, min * 2^k, <= 256
-  double depth_tol_mm = 15.0;       // config: core.sample.depth_tol_mm
-  double depth_tol_mm_per_m = 0.0;  // config: core.sample.depth_tol_mm_per_m (noise grows with z)
+  double depth_tol_mm = 15.0;       // config: core.sample.depth_tolerance_mm
+  double depth_tol_mm_per_m = 0.0;  // added per metre of depth (noise grows with z)
 };
 
 struct SampleStats {

@@ -93,8 +93,8 @@ Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& mar
     return fail(Errc::LimitExceeded, "bridge: mesh of " + std::to_string(mesh.n_vertices()) +
                                          " vertices exceeds core.limits.max_samples / core.limits.max_triangles");
   if (!(params.max_bridge_px >= 0) || params.min_loop_vertices < 3)
-    return fail(Errc::InvalidInput, "bridge: core.bridge.max_bridge_px must be >= 0 and "
-                                    "core.bridge.min_loop_vertices >= 3");
+    return fail(Errc::InvalidInput, "bridge: BridgeParams::max_bridge_px must be >= 0 and "
+                                    "min_loop_vertices >= 3");
   BridgeStats stats;
   loops_.clear();
   chains_.clear();

@@ -48,9 +48,9 @@ namespace boothscan::core {
 struct BridgeParams {
   // Longest bridge edge from one chain to the next, pixels; the edge that
   // closes a loop back to its own start has no limit.
-  double max_bridge_px = 48.0;  // config: core.bridge.max_bridge_px
+  double max_bridge_px = 48.0;
   // Loops with fewer vertices are notches, not holes: left to repair.
-  int min_loop_vertices = 4;    // config: core.bridge.min_loop_vertices
+  int min_loop_vertices = 4;
 };
 
 struct BridgeStats {

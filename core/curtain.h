@@ -58,8 +58,8 @@ struct CurtainParams {
   // Curtain.ComparesVariantsOnTheTestScenes): Step leaves no curtain face and
   // keeps every ramp edge; Faces then removes only the curtain faces, where
   // FarVertex also takes a ring of the occluded surface.
-  CurtainRemoval removal = CurtainRemoval::Faces;  // config: core.curtain.removal
-  CurtainTest test = CurtainTest::Step;            // config: core.curtain.test
+  CurtainRemoval removal = CurtainRemoval::Faces;
+  CurtainTest test = CurtainTest::Step;
   // (Otsu's histogram has 256 bins over [0, max F], fixed at construction.)
   // Step test: the depth image is sampled along the edge and up to margin_px
   // valid pixels beyond each end (pixels without depth are skipped). A step

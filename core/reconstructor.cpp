@@ -192,7 +192,7 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   if (seg->kept_area_px == 0)
     return fail(Errc::InvalidInput, "capture: no person found in the depth image (nothing nearer than "
                                     "core.segment.far_mm = " + std::to_string(params.segment.far_mm) +
-                                    " mm forms a component of core.segment.min_component_px = " +
+                                    " mm forms a component of at least " +
                                     std::to_string(params.segment.min_component_px) + " pixels)");
   for (int y = 0; y < H; ++y) {
     const std::uint16_t* in = filtered.view().row(y);

@@ -28,9 +28,9 @@ namespace boothscan::core {
 
 struct SegmentParams {
   int far_mm = 3000;                 // config: core.segment.far_mm
-  double bg_tol_min_mm = 30.0;       // config: core.segment.bg_tol_min_mm
-  double bg_tol_mm_per_m2 = 10.0;    // config: core.segment.bg_tol_mm_per_m2
-  int min_component_px = 400;        // config: core.segment.min_component_px
+  double bg_tol_min_mm = 30.0;       // config: core.segment.background_tolerance_mm
+  double bg_tol_mm_per_m2 = 10.0;    // the tolerance is at least this times the background's z^2
+  int min_component_px = 400;        // a smaller component is no person
   // Floor removal (used only without a background frame).
   bool remove_floor = true;
   double floor_search_fraction = 0.5;  // lower fraction of the rows the fit samples

@@ -42,8 +42,8 @@ struct SilhouettePolygons {
 };
 
 struct SilhouetteParams {
-  double smooth_sigma_px = 1.0;  // config: core.silhouette.smooth_sigma_px, 0 (off) .. 4
-  double step_px = 4.0;          // config: core.silhouette.step_px, 1 .. 16
+  double smooth_sigma_px = 1.0;  // 0 (off) .. 4
+  double step_px = 4.0;          // config: core.silhouette.resample_px, 1 .. 16
 };
 
 struct SilhouetteStats {
@@ -87,7 +87,7 @@ class SilhouetteExtractor {
 };
 
 struct SampleFilterParams {
-  double min_distance_px = 1.0;  // config: core.silhouette.min_sample_distance_px, > 0
+  double min_distance_px = 1.0;  // > 0
 };
 
 // Keeps the samples strictly inside the polygon region (inside an outer

@@ -26,15 +26,6 @@ const char* track_warning_text(TrackWarning bit) noexcept {
   return "unknown warning";
 }
 
-const char* source_rule_name(SourceRule rule) noexcept {
-  switch (rule) {
-    case SourceRule::Scout: return "scout";
-    case SourceRule::Visibility: return "visibility";
-    case SourceRule::Displacement: return "displacement";
-  }
-  return "unknown";
-}
-
 CameraModel::CameraModel(const FrameSequence& frames)
     : depth_(frames.depth_intrinsics),
       color_(frames.registration.registered ? frames.depth_intrinsics : frames.color_intrinsics),

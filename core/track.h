@@ -71,6 +71,7 @@
 #include "core/limits.h"
 #include "core/lk_flow.h"
 #include "core/mesh.h"
+#include "core/source_rule.h"
 
 namespace boothscan::core {
 
@@ -118,21 +119,12 @@ struct Affine2 {
 
 inline constexpr int kMaxHoleFeatures = 64, kMaxBorderFeatures = 128;
 
-enum class SourceRule : std::uint8_t {
-  Scout,         // paper §6.1: one source frame per hole, from the scouting point
-  Visibility,    // per face: the latest frame whose depth sees it (needs per-frame depth)
-  Displacement,  // per hole: the latest frame where the part left its capture footprint (colour only)
-};
-
-// "scout", "visibility", "displacement" (config and scan.json spelling).
-const char* source_rule_name(SourceRule rule) noexcept;
-
 enum class SwayModel : std::uint8_t { Similarity, Affine };
 
 struct TrackParams {
   // Default measured on the synth scenarios (tests/integration/texture_test.cpp
   // prints the comparison).
-  SourceRule rule = SourceRule::Visibility;  // config: core.track.rule
+  SourceRule rule = SourceRule::Visibility;  // config: core.track.source_rule
   int max_features = 40;                // per hole, on the occluding part (at most kMaxHoleFeatures)
   int max_border_features = 80;         // per hole, on the body around it (at most kMaxBorderFeatures)
   double feature_quality = 0.01;        // corner score relative to the best (goodFeaturesToTrack's qualityLevel)

@@ -22,7 +22,7 @@ core::ReconstructParams reconstruct_params(const config::Config& config) {
   const auto& c = config.core;
   p.filter.near_mm = c.filter.near_mm;
   p.filter.far_mm = c.filter.far_mm;
-  p.segment.far_mm = c.filter.far_mm;
+  p.segment.far_mm = c.segment.far_mm;
   p.segment.bg_tol_min_mm = c.segment.background_tolerance_mm;
   p.sample.min_block_px = c.sample.min_block_px;
   p.sample.max_block_px = c.sample.max_block_px;
@@ -31,6 +31,7 @@ core::ReconstructParams reconstruct_params(const config::Config& config) {
   p.smooth.iterations = c.smooth.taubin_iterations;
   p.smooth.lambda = c.smooth.taubin_lambda;
   p.smooth.mu = c.smooth.taubin_mu;
+  p.track.rule = c.track.source_rule;
   return p;
 }
 

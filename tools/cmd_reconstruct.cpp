@@ -26,6 +26,7 @@ namespace fs = std::filesystem;
 void usage(std::FILE* out) {
   std::fprintf(out,
                "usage: boothscan reconstruct RECORDING -o OUTDIR [--evaluate TRUTHDIR] [--no-fill] [--threads N]\n"
+               "                           [--source-rule visibility|scout|displacement]\n"
                "\n"
                "Models the capture frame of RECORDING (a recording directory: recording.json,\n"
                "depth/, color/) and writes OUTDIR/model.obj, model.mtl, texture_0.png and\n"
@@ -40,6 +41,10 @@ void usage(std::FILE* out) {
                "  --threads N          worker threads of the OpenCV stages (tracking, image\n"
                "                       filters); 0 = all on the calling thread\n"
                "                       (default: OpenCV's choice, about one per core)\n"
+               "  --source-rule R      where hidden surface takes its colour from: visibility\n"
+               "                       (default; per face, the latest frame whose depth sees\n"
+               "                       it), scout (the paper's scouting point) or displacement\n"
+               "                       (colour only); as core.track.source_rule\n"
                "\n"
                "exit codes: 0 ok, 1 failure (message on stderr), 2 bad command line\n");
 }
@@ -99,6 +104,20 @@ int run_reconstruct(std::span<char*> args) {
       truth_dir = v;
     } else if (arg == "--no-fill") {
       params.fill_holes = false;
+    } else if (arg == "--source-rule") {
+      const char* v = value("--source-rule");
+      if (!v) return kExitUsage;
+      bool known = false;
+      for (auto rule : {core::SourceRule::Visibility, core::SourceRule::Scout, core::SourceRule::Displacement}) {
+        if (std::string_view(v) == core::source_rule_name(rule)) {
+          params.track.rule = rule;
+          known = true;
+        }
+      }
+      if (!known) {
+        std::fprintf(stderr, "boothscan reconstruct: --source-rule needs visibility, scout or displacement (got '%s')\n", v);
+        return kExitUsage;
+      }
     } else if (arg == "--threads") {
       const char* v = value("--threads");
       if (!v) return kExitUsage;

@@ -212,6 +212,11 @@ TEST(ConfigErrors, InconsistentKeysNameTheKeyWhereItWasSet) {
             "t.toml: replay.recording: required (a recording directory) when the cameras use backend \"replay\"");
   EXPECT_EQ(error_of("[trigger]\ngpio_chip = \"gpiochip0\"\n"),
             "t.toml: trigger.gpio_line: required (a line offset or name) when trigger.gpio_chip is set");
+  // Values the core stages would refuse at every capture are refused here.
+  EXPECT_EQ(error_of("[core.sample]\nmax_block_px = 24\n"),
+            "t.toml:2:1: core.sample.max_block_px: 24 must be core.sample.min_block_px (4) times a power of two");
+  EXPECT_EQ(error_of("[core.segment]\nfar_mm = 200\n"),
+            "t.toml:2:1: core.segment.far_mm: 200 must be more than core.filter.near_mm (300)");
 }
 
 TEST(ConfigErrors, RealCameraNeedsIntrinsicsAndADevicePath) {
@@ -404,6 +409,8 @@ Config unusual_config() {
   c.control.mode = 0600;
   c.logging.level = LogLevel::Warning;
   c.core.smooth.taubin_mu = -0.6;
+  c.core.segment.far_mm = 2500;
+  c.core.track.source_rule = boothscan::core::SourceRule::Displacement;
   return c;
 }
 
