@@ -41,6 +41,7 @@ CurtainRemover::CurtainRemover(const Limits& limits) : otsu_(256) {
   parts_.reserve(max_vertices_);
   anchors_.reserve(max_vertices_);
   join_.reserve(max_vertices_);
+  members_.reserve(max_vertices_);
   // A profile spans at most the image diagonal plus both margins.
   const auto samples = static_cast<std::size_t>(limits.max_width + limits.max_height + 2 * kMaxMarginPx + 4);
   profile_.reserve(samples);
@@ -224,28 +225,64 @@ void CurtainRemover::join_fragments(const Mesh& mesh, std::size_t keep, double j
     while (parent_[static_cast<std::size_t>(v)] >= 0) v = parent_[static_cast<std::size_t>(v)];
     return static_cast<std::size_t>(-parent_[static_cast<std::size_t>(v)] - 1);
   };
-  // Each small group goes to the part with the nearest near-side vertex, if
-  // that is within join_m. Only kept parts are anchors, so a group never
-  // joins another small group and no chain of fragments creeps along a flank.
+  // A small group joins the part of the nearest near-side vertex within
+  // join_m, of a part or of a group already joined to one: a rim broken into
+  // fragments joins link by link. Passes repeat until none joins, so the
+  // result does not hang on the order of the groups; each pass compares the
+  // groups still alone only with the anchors the last pass added (the older
+  // ones were all farther than join_m), so the whole costs one comparison
+  // per (small-group vertex, anchor) pair.
   anchors_.clear();
-  join_.assign(parts_.size(), {static_cast<float>(join_m), -1});  // capacity: max_vertices_
+  members_.clear();
+  join_.assign(parts_.size(), -1);  // capacity: max_vertices_
   if (keep < parts_.size() && join_m > 0) {
-    for (auto vh : mesh.vertices())
-      if (side_[static_cast<std::size_t>(vh.idx())] == 1 && part_of(vh.idx()) < keep) anchors_.push_back(vh.idx());
     for (auto vh : mesh.vertices()) {
       if (side_[static_cast<std::size_t>(vh.idx())] != 1) continue;
       const std::size_t k = part_of(vh.idx());
-      if (k < keep) continue;
-      for (int a : anchors_) {
-        const auto d = static_cast<float>((mesh.point(vh) - mesh.point(Mesh::VertexHandle(a))).norm());
-        if (d < join_[k].first) join_[k] = {d, parts_[part_of(a)].second};
+      if (k < keep)
+        anchors_.push_back(vh.idx());
+      else
+        members_.push_back({static_cast<int>(k), vh.idx()});
+    }
+    std::sort(members_.begin(), members_.end());  // each group's vertices together
+    std::size_t seen = 0;
+    for (bool grew = true; grew;) {
+      grew = false;
+      const std::size_t upto = anchors_.size();
+      for (std::size_t i = 0; i < members_.size();) {
+        const int k = members_[i].first;
+        std::size_t j = i;
+        while (j < members_.size() && members_[j].first == k) ++j;
+        if (join_[static_cast<std::size_t>(k)] < 0) {
+          float best = static_cast<float>(join_m);
+          int target = -1;
+          for (std::size_t m = i; m < j; ++m) {
+            const Mesh::Point p = mesh.point(Mesh::VertexHandle(members_[m].second));
+            for (std::size_t a = seen; a < upto; ++a) {
+              const auto d = static_cast<float>((p - mesh.point(Mesh::VertexHandle(anchors_[a]))).norm());
+              if (d < best) {
+                best = d;
+                target = parts_[part_of(anchors_[a])].second;
+              }
+            }
+          }
+          if (target >= 0) {
+            // The group's root hangs under the part's root and takes its id;
+            // its vertices are anchors from the next pass on.
+            join_[static_cast<std::size_t>(k)] = target;
+            parent_[static_cast<std::size_t>(parts_[static_cast<std::size_t>(k)].second)] = target;
+            for (std::size_t m = i; m < j; ++m) anchors_.push_back(members_[m].second);
+            grew = true;
+          }
+        }
+        i = j;
       }
+      seen = upto;
     }
   }
   for (std::size_t k = keep; k < parts_.size(); ++k) {
-    const bool joined = join_[k].second >= 0;
-    // A joined group's root hangs under the part's root and takes its id.
-    parent_[static_cast<std::size_t>(parts_[k].second)] = joined ? join_[k].second : kDroppedPart;
+    const bool joined = join_[k] >= 0;
+    parent_[static_cast<std::size_t>(parts_[k].second)] = joined ? join_[k] : kDroppedPart;
     ++(joined ? stats.parts_joined : stats.parts_dropped);
   }
 }

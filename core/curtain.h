@@ -17,7 +17,8 @@
 // groups of near-side vertices, numbered by decreasing size (parts past 255
 // share 255; stats say so). Groups of fewer than min_part_vertices are not
 // parts: their edges are not removed, unless the group lies within
-// join_part_mm of a part (a fragment of its rim). Every other vertex gets
+// join_part_mm of a part or of a group joined to one (fragments of its rim).
+// Every other vertex gets
 // occluder 0.
 //
 // Deletion: elements are deleted with OpenMesh status flags and NOT garbage
@@ -76,10 +77,11 @@ struct CurtainParams {
   // their edges stay surface. 1 = every group is a part.
   int min_part_vertices = 3;
   // ... unless the group lies within join_part_mm (3D, between near-side
-  // vertices) of a part: then it is a fragment of that part's rim, which a
-  // sparse sampling breaks up (measured: the arm's rim at 720x486 falls into
-  // groups of one or two vertices 42-66 mm from the arm's main group; the
-  // flank steps are further from any part). 0 = never join.
+  // vertices) of a part, or of a group already joined to one: then it is a
+  // fragment of that part's rim, which a sparse sampling breaks up (measured:
+  // the arm's rim at 720x486 falls into groups of one or two vertices 42-66
+  // mm from the arm's main group; the flank steps lie farther from any
+  // part). 0 = never join.
   double join_part_mm = 50.0;
 };
 
@@ -149,7 +151,8 @@ class CurtainRemover {
   std::vector<int> parent_;         // union-find over near-side vertices
   std::vector<std::pair<int, int>> parts_;  // (size, root) per occluding part
   std::vector<int> anchors_;                // near-side vertices of the parts kept
-  std::vector<std::pair<float, int>> join_; // per small group: (distance, root) of the nearest part
+  std::vector<int> join_;                   // per small group: the root of the part it joined, or -1
+  std::vector<std::pair<int, int>> members_;  // (group, vertex) of the small groups' near-side vertices
   std::vector<float> profile_, diffs_;      // step test scratch
 };
 

@@ -181,16 +181,17 @@ TEST(Curtain, ASinglePixelStepIsNoOccludingPart) {
   EXPECT_EQ(cut.stats.occluders, 1);
 }
 
-// A bar with two single pixels at its depth beyond its end: one two pixels
-// away (27 mm at this focal length: a fragment of the bar's rim, as a sparse
-// sampling leaves them) and one ten pixels away (130 mm: a step of its own).
-// The near one joins the bar's part; the far one is no part.
+// A bar with three single pixels at its depth beyond its end: at two pixels
+// (27 mm at this focal length: a fragment of the bar's rim, as a sparse
+// sampling leaves them), at four (53 mm from the bar, but 27 mm from the
+// first fragment) and at twelve (107 mm from the nearest: a step of its own).
+// The first two join the bar's part, link by link; the last is no part.
 TEST(Curtain, AGroupTooSmallToBeAPartJoinsThePartBesideIt) {
   constexpr int kBarDepthMm = 1600;
   const auto scene = test_support::make_scene(
       test_support::kSceneWidth, test_support::kSceneHeight, 120.0, [](int u, int v) -> std::uint16_t {
         if (u >= 14 && u <= 40 && v >= 20 && v <= 27) return kBarDepthMm;
-        if ((u == 42 || u == 50) && v == 24) return kBarDepthMm;
+        if ((u == 42 || u == 44 || u == 52) && v == 24) return kBarDepthMm;
         return u >= 8 && u <= 55 && v >= test_support::kBodyV0 && v <= test_support::kBodyV1 ? 1900 : 0;
       });
   // A lone pixel's faces are all curtain faces: removing them deletes the
@@ -203,16 +204,17 @@ TEST(Curtain, AGroupTooSmallToBeAPartJoinsThePartBesideIt) {
   };
   CurtainRun run = remove_curtains(scene);
   EXPECT_EQ(run.stats.occluders, 1);
-  EXPECT_EQ(run.stats.parts_joined, 1);
+  EXPECT_EQ(run.stats.parts_joined, 2);
   EXPECT_EQ(run.stats.parts_dropped, 1);
   EXPECT_EQ(id_at(run.mesh, 42, 24), 1) << "the fragment beside the bar is on the bar's part";
-  EXPECT_EQ(id_at(run.mesh, 50, 24), 0) << "the pixel 130 mm from the bar is no part";
+  EXPECT_EQ(id_at(run.mesh, 44, 24), 1) << "the fragment beside the fragment is on the bar's part";
+  EXPECT_EQ(id_at(run.mesh, 52, 24), 0) << "the pixel 107 mm from the nearest fragment is no part";
 
   CurtainParams never_join;
   never_join.join_part_mm = 0;
   CurtainRun alone = remove_curtains(scene, never_join);
   EXPECT_EQ(alone.stats.parts_joined, 0);
-  EXPECT_EQ(alone.stats.parts_dropped, 2);
+  EXPECT_EQ(alone.stats.parts_dropped, 3);
   EXPECT_EQ(id_at(alone.mesh, 42, 24), 0);
   EXPECT_LT(alone.stats.curtain_edges, run.stats.curtain_edges) << "the fragment's edges are kept as surface";
 }
