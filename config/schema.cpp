@@ -309,9 +309,11 @@ Field line_field(std::string_view key, Acc acc) {
       BareWord::StringIfNotToml};
 }
 
-const std::vector<Choice<core::SourceRule>> kSourceRules = {{"visibility", core::SourceRule::Visibility},
-                                                             {"scout", core::SourceRule::Scout},
-                                                             {"displacement", core::SourceRule::Displacement}};
+std::vector<Choice<core::SourceRule>> source_rule_choices() {
+  std::vector<Choice<core::SourceRule>> choices;
+  for (auto rule : core::kSourceRules) choices.push_back({core::source_rule_name(rule), rule});
+  return choices;
+}
 const std::vector<Choice<Backend>> kDepthBackends = {{"v4l2", Backend::V4l2}, {"replay", Backend::Replay}};
 const std::vector<Choice<Backend>> kColorBackends = {
     {"v4l2", Backend::V4l2}, {"libcamera", Backend::Libcamera}, {"replay", Backend::Replay}};
@@ -428,7 +430,7 @@ std::vector<Field> build_fields() {
   f.push_back(int_field("core.smooth.taubin_iterations", AT(core.smooth.taubin_iterations), 0, 100));
   f.push_back(double_field("core.smooth.taubin_lambda", AT(core.smooth.taubin_lambda), 0.01, 1.0));
   f.push_back(double_field("core.smooth.taubin_mu", AT(core.smooth.taubin_mu), -1.0, -0.01));
-  f.push_back(enum_field("core.track.source_rule", AT(core.track.source_rule), kSourceRules, "source rule"));
+  f.push_back(enum_field("core.track.source_rule", AT(core.track.source_rule), source_rule_choices(), "source rule"));
 
   f.push_back(path_field("storage.scans_dir", AT(storage.scans_dir)));
   f.push_back(path_field("storage.state_dir", AT(storage.state_dir)));

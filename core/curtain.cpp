@@ -142,6 +142,11 @@ int CurtainRemover::find_root(int v) {
   return v;
 }
 
+int CurtainRemover::root_slot(int v) const noexcept {
+  while (parent_[static_cast<std::size_t>(v)] >= 0) v = parent_[static_cast<std::size_t>(v)];
+  return parent_[static_cast<std::size_t>(v)];
+}
+
 void CurtainRemover::label_occluders(Mesh& mesh, const CurtainParams& params, CurtainStats& stats) {
   auto unite = [this](int a, int b) {
     a = find_root(a);
@@ -209,22 +214,18 @@ void CurtainRemover::label_occluders(Mesh& mesh, const CurtainParams& params, Cu
     parent_[static_cast<std::size_t>(parts_[k].second)] = -static_cast<int>(std::min<std::size_t>(k + 1, 255));
   for (auto vh : mesh.vertices()) {
     if (side_[static_cast<std::size_t>(vh.idx())] != 1) continue;
-    int v = vh.idx();
-    while (parent_[static_cast<std::size_t>(v)] >= 0) v = parent_[static_cast<std::size_t>(v)];
-    if (parent_[static_cast<std::size_t>(v)] == kDroppedPart) {
+    const int slot = root_slot(vh.idx());
+    if (slot == kDroppedPart) {
       mesh.data(vh).occluder = 0;
       side_[static_cast<std::size_t>(vh.idx())] = 3;
       continue;
     }
-    mesh.data(vh).occluder = static_cast<std::uint8_t>(-parent_[static_cast<std::size_t>(v)]);
+    mesh.data(vh).occluder = static_cast<std::uint8_t>(-slot);
   }
 }
 
 void CurtainRemover::join_fragments(const Mesh& mesh, std::size_t keep, double join_m, CurtainStats& stats) {
-  auto part_of = [this](int v) {
-    while (parent_[static_cast<std::size_t>(v)] >= 0) v = parent_[static_cast<std::size_t>(v)];
-    return static_cast<std::size_t>(-parent_[static_cast<std::size_t>(v)] - 1);
-  };
+  auto part_of = [this](int v) { return static_cast<std::size_t>(-root_slot(v) - 1); };
   // A small group joins the part of the nearest near-side vertex within
   // join_m, of a part or of a group already joined to one: a rim broken into
   // fragments joins link by link. Passes repeat until none joins, so the

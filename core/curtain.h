@@ -18,8 +18,7 @@
 // share 255; stats say so). Groups of fewer than min_part_vertices are not
 // parts: their edges are not removed, unless the group lies within
 // join_part_mm of a part or of a group joined to one (fragments of its rim).
-// Every other vertex gets
-// occluder 0.
+// Every other vertex gets occluder 0.
 //
 // Deletion: elements are deleted with OpenMesh status flags and NOT garbage
 // collected (garbage_collection() reallocates and renumbers handles). Later
@@ -138,6 +137,9 @@ class CurtainRemover {
 
  private:
   int find_root(int v);
+  // After label_occluders numbers the parts: the negative slot at the top of
+  // v's tree (-(part index + 1) while joining, then -id or kDroppedPart).
+  int root_slot(int v) const noexcept;
   void label_occluders(Mesh& mesh, const CurtainParams& params, CurtainStats& stats);
   void join_fragments(const Mesh& mesh, std::size_t keep, double join_m, CurtainStats& stats);
 

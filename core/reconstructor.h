@@ -122,9 +122,9 @@ struct ReconstructStats {
   int curtain_edges = 0;
   int curtain_faces_removed = 0;
   int holes = 0;              // closed loops behind occluders
-  int holes_filled = 0;       // ... of them, partly filled included
+  int holes_filled = 0;       // of `holes`, the partly filled included
   int holes_partly_filled = 0;  // filled, but some of the simple loops it split into stayed open
-  int holes_left_open = 0;    // the mesh refused every face of their fill (they stay open)
+  int holes_left_open = 0;    // fill refused and taken back whole (the mesh is as before there)
   int holes_too_long = 0;     // loops over core.limits.max_loop_vertices, left open (reported)
   int occluders = 0;
   int repair_triangles = 0;

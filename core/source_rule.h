@@ -3,6 +3,7 @@
 // apart from the tracker that implements it).
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 namespace boothscan::core {
@@ -12,6 +13,10 @@ enum class SourceRule : std::uint8_t {
   Visibility,    // per face: the latest frame whose depth sees it (needs per-frame depth)
   Displacement,  // per hole: the latest frame where the part left its capture footprint (colour only)
 };
+
+// Every rule, the default first (the order --help and the config list them).
+inline constexpr std::array<SourceRule, 3> kSourceRules{SourceRule::Visibility, SourceRule::Scout,
+                                                        SourceRule::Displacement};
 
 // "scout", "visibility", "displacement" (config and scan.json spelling).
 const char* source_rule_name(SourceRule rule) noexcept;

@@ -108,7 +108,7 @@ int run_reconstruct(std::span<char*> args) {
       const char* v = value("--source-rule");
       if (!v) return kExitUsage;
       bool known = false;
-      for (auto rule : {core::SourceRule::Visibility, core::SourceRule::Scout, core::SourceRule::Displacement}) {
+      for (auto rule : core::kSourceRules) {
         if (std::string_view(v) == core::source_rule_name(rule)) {
           params.track.rule = rule;
           known = true;
