@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <string>
 
@@ -411,6 +412,34 @@ Result<void> Tracker::build_footprints(const Mesh& mesh, const FrameSequence& fr
   return {};
 }
 
+// The hidden surface's depth at capture pixel (x, y) where no filled face
+// lies behind the occluding part: the visible body's depth (zvis, at the
+// depths the body ring accepts) at the nearest pixel off the part (mask,
+// roi-relative) and off every region along each of 8 directions, weighted by
+// the inverse distance; the hole's median depth when none is found. The
+// median alone is not enough: a fill that bulges back (a turned body's flank
+// in its loop) puts it several centimetres behind the body, and the depth test
+// then sees that surface in no earlier frame.
+float Tracker::surrounding_depth(const cv::Mat& part_mask, const cv::Rect& roi, int x, int y,
+                                 std::size_t k) const noexcept {
+  static constexpr int kDirs[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
+  const float znear = hole_zmin_[k] - 0.05f, zfar = hole_zmax_[k] + 0.10f;
+  double sum = 0, weights = 0;
+  for (const auto& d : kDirs)
+    for (int r = 1; r <= kSurroundSearchPx; ++r) {
+      const int xx = x + d[0] * r, yy = y + d[1] * r;
+      if (xx < roi.x || yy < roi.y || xx >= roi.x + roi.width || yy >= roi.y + roi.height) break;
+      if (part_mask.at<std::uint8_t>(yy - roi.y, xx - roi.x) || region_buf_.at<std::uint8_t>(yy, xx)) continue;
+      const float z = zvis_buf_.at<float>(yy, xx);
+      if (z < znear || z > zfar) continue;
+      const double w = 1.0 / (r * (d[0] != 0 && d[1] != 0 ? std::numbers::sqrt2 : 1.0));
+      sum += w * z;
+      weights += w;
+      break;
+    }
+  return weights > 0 ? static_cast<float>(sum / weights) : hole_zmed_[k];
+}
+
 bool Tracker::body_texel(int hole, int x, int y) const noexcept {
   if (hole < 1 || static_cast<std::size_t>(hole) > n_holes_ || x < 0 || y < 0 || x >= width_ || y >= height_)
     return false;
@@ -570,8 +599,8 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
     if (part_px >= 50) cv::bitwise_or(mask, part, mask);
     else part_n_[k] = 0;
     // The hidden region: the hole's footprint and the surface behind its
-    // part, at the filled patch's depth where it has one, else the hole's
-    // median depth.
+    // part, at the filled patch's depth where it has one, else the depth of
+    // the visible body around it (surrounding_depth()).
     {
       int x0 = fp.x, y0 = fp.y, x1 = fp.x + fp.width - 1, y1 = fp.y + fp.height - 1;
       for (int y = 0; y < roi.height; ++y) {
@@ -587,7 +616,7 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
             reg[x] = static_cast<std::uint8_t>(k + 1);
             src[x] = kUnseen;
           }
-          if (zh[x] == 0) zh[x] = hole_zmed_[k];
+          if (zh[x] == 0) zh[x] = surrounding_depth(mask, roi, x + roi.x, y + roi.y, k);
           // Behind an occluding pixel the surface is at least part_margin_m
           // farther than the occluder: a spurious or nearer patch must not
           // make the occluder itself pass as the hidden surface.

@@ -257,6 +257,7 @@ class Tracker {
   bool face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
                  const TrackParams& params) const noexcept;
   float footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept;
+  float surrounding_depth(const cv::Mat& part_mask, const cv::Rect& roi, int x, int y, std::size_t k) const noexcept;
 
   Limits limits_;
   std::size_t max_faces_, max_vertices_, max_holes_, max_frames_;
@@ -320,6 +321,7 @@ class Tracker {
   std::vector<int> left_at_;               // unseen region pixels per (hole, frame), -1 = not looked at
   std::vector<int> stable_, prev_left_, oldest_, first_left_;
   static constexpr int kUnseenSearchPx = 80;  // as TextureParams::unseen_search_px
+  static constexpr int kSurroundSearchPx = 40;  // surrounding_depth(): how far to look for the visible body
   std::vector<int> queue_;
   std::vector<cv::Point2f> part_pts_;
   std::vector<int> part_n_;
