@@ -120,9 +120,13 @@ Result<TextureStats> Texturer::run(const Mesh& mesh, const FrameSequence& frames
     const int hole = mesh.data(fh).hole;
     const int k = fi < face_frame.size() ? face_frame[fi] : -1;
     OpenMesh::Vec2f p[3];
+    float z_m[3]{};
     int i = 0;
     for (auto vh : mesh.fv_range(fh)) {
-      if (i < 3) p[i] = vpx_[static_cast<std::size_t>(vh.idx())];
+      if (i < 3) {
+        p[i] = vpx_[static_cast<std::size_t>(vh.idx())];
+        z_m[i] = static_cast<float>(mesh.point(vh)[2]);
+      }
       ++i;
     }
     FaceUv& uv = face_uv_[fi];
@@ -134,11 +138,11 @@ Result<TextureStats> Texturer::run(const Mesh& mesh, const FrameSequence& frames
     }
     const int m = k >= 0 && static_cast<std::size_t>(k) < frame_material_.size() ? frame_material_[static_cast<std::size_t>(k)] : -1;
     if (m > 0) {
-      const Affine2& a = track.motion(hole, k);
+      const SwayMap& a = track.motion(hole, k);
       face_material_[fi] = static_cast<std::uint8_t>(m);
       for (int j = 0; j < 3; ++j) {
         float x, y;
-        a.apply(p[j][0], p[j][1], x, y);
+        a.apply(p[j][0], p[j][1], z_m[j], x, y);
         uv.uv[static_cast<std::size_t>(j)] = uv_of(x, y, w, h);
       }
       ++stats.recovered_faces;

@@ -124,68 +124,6 @@ void ensure_kernel(cv::Mat& kernel, int& size_now, int radius) {
   size_now = radius;
 }
 
-// Least-squares similarity dst ~ [a -b; b a] src + t over the pairs with
-// keep[i] (closed form: centre both sets, then a and b are two ratios of sums).
-bool fit_similarity(const cv::Point2f* src, const cv::Point2f* dst, const std::uint8_t* keep, int n, Affine2& out) {
-  double sx = 0, sy = 0, dx = 0, dy = 0;
-  int m = 0;
-  for (int i = 0; i < n; ++i)
-    if (keep[i]) {
-      sx += src[i].x, sy += src[i].y, dx += dst[i].x, dy += dst[i].y;
-      ++m;
-    }
-  if (m < 3) return false;
-  sx /= m, sy /= m, dx /= m, dy /= m;
-  double num_a = 0, num_b = 0, den = 0;
-  for (int i = 0; i < n; ++i)
-    if (keep[i]) {
-      const double x = src[i].x - sx, y = src[i].y - sy, u = dst[i].x - dx, v = dst[i].y - dy;
-      num_a += x * u + y * v;
-      num_b += x * v - y * u;
-      den += x * x + y * y;
-    }
-  if (!(den > 1e-6)) return false;
-  const double a = num_a / den, b = num_b / den;
-  out.m[0] = static_cast<float>(a);
-  out.m[1] = static_cast<float>(-b);
-  out.m[3] = static_cast<float>(b);
-  out.m[4] = static_cast<float>(a);
-  out.m[2] = static_cast<float>(dx - (a * sx - b * sy));
-  out.m[5] = static_cast<float>(dy - (b * sx + a * sy));
-  return true;
-}
-
-// Least-squares affine dst ~ M src + t over the pairs with keep[i] (normal
-// equations of the centred points, 2x2, solved in closed form).
-bool fit_affine(const cv::Point2f* src, const cv::Point2f* dst, const std::uint8_t* keep, int n, Affine2& out) {
-  double sx = 0, sy = 0, dx = 0, dy = 0;
-  int m = 0;
-  for (int i = 0; i < n; ++i)
-    if (keep[i]) {
-      sx += src[i].x, sy += src[i].y, dx += dst[i].x, dy += dst[i].y;
-      ++m;
-    }
-  if (m < 4) return false;
-  sx /= m, sy /= m, dx /= m, dy /= m;
-  double xx = 0, xy = 0, yy = 0, xu = 0, yu = 0, xv = 0, yv = 0;
-  for (int i = 0; i < n; ++i)
-    if (keep[i]) {
-      const double x = src[i].x - sx, y = src[i].y - sy, u = dst[i].x - dx, v = dst[i].y - dy;
-      xx += x * x, xy += x * y, yy += y * y, xu += x * u, yu += y * u, xv += x * v, yv += y * v;
-    }
-  const double det = xx * yy - xy * xy;
-  if (!(det > 1e-3 * (xx + yy) * (xx + yy) * 1e-3) || !(det > 1e-9)) return false;
-  const double a = (xu * yy - yu * xy) / det, b = (yu * xx - xu * xy) / det;
-  const double c = (xv * yy - yv * xy) / det, d = (yv * xx - xv * xy) / det;
-  out.m[0] = static_cast<float>(a);
-  out.m[1] = static_cast<float>(b);
-  out.m[3] = static_cast<float>(c);
-  out.m[4] = static_cast<float>(d);
-  out.m[2] = static_cast<float>(dx - (a * sx + b * sy));
-  out.m[5] = static_cast<float>(dy - (c * sx + d * sy));
-  return true;
-}
-
 }  // namespace
 
 Tracker::Tracker(const Limits& limits)
@@ -235,7 +173,7 @@ Tracker::Tracker(const Limits& limits)
   hole_f_.assign(max_holes_ * max_frames_, cv::Point2f());
   votes_.assign(max_holes_ * 256, 0);
   processed_.assign(max_frames_, 0);
-  motion_.assign(max_holes_ * max_frames_, Affine2{});
+  motion_.assign(max_holes_ * max_frames_, SwayMap{});
   motion_valid_.assign(max_holes_ * max_frames_, 0);
   const std::size_t nf = max_holes_ * kMaxHoleFeatures, nb = max_holes_ * kMaxBorderFeatures;
   feat_capture_.assign(nf, {});
@@ -249,6 +187,8 @@ Tracker::Tracker(const Limits& limits)
   border_frame_.assign(nb, {});
   fit_src_.assign(nb, {});
   fit_dst_.assign(nb, {});
+  border_z_.assign(nb, 0);
+  fit_z_.assign(nb, 0);
   corners_.assign(static_cast<std::size_t>(std::max(kMaxHoleFeatures, kMaxBorderFeatures)), {});
   part_pts_.assign(max_holes_ * kPartSamples, {});
   part_n_.assign(max_holes_, 0);
@@ -262,8 +202,8 @@ Tracker::Tracker(const Limits& limits)
   scratch_y_.assign(std::max({max_vertices_, nf, nb}), 0);
 }
 
-const Affine2& Tracker::motion(int hole, int frame) const noexcept {
-  static const Affine2 identity{};
+const SwayMap& Tracker::motion(int hole, int frame) const noexcept {
+  static const SwayMap identity{};
   if (hole < 1 || static_cast<std::size_t>(hole) > n_holes_ || frame < 0 ||
       static_cast<std::size_t>(frame) >= max_frames_)
     return identity;
@@ -667,7 +607,13 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
     if (max_border > 0) {
       const int found = corner_selector_.select(grey, roi, grey_view(ring), max_border, params.feature_quality,
                                                 params.feature_min_distance_px, corners_);
-      for (int j = 0; j < found; ++j) border_capture_[static_cast<std::size_t>(nb++)] = corners_[static_cast<std::size_t>(j)];
+      for (int j = 0; j < found; ++j) {
+        const cv::Point2f q = corners_[static_cast<std::size_t>(j)];
+        const int qx = std::clamp(static_cast<int>(std::lround(q.x)), 0, width_ - 1);
+        const int qy = std::clamp(static_cast<int>(std::lround(q.y)), 0, height_ - 1);
+        border_z_[static_cast<std::size_t>(nb)] = zvis.at<float>(qy, qx);
+        border_capture_[static_cast<std::size_t>(nb++)] = q;
+      }
     }
     holes_[k].border_features = nb - border_start_[k];
   }
@@ -679,8 +625,8 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
 bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& params) {
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   const std::size_t mi = k * max_frames_ + static_cast<std::size_t>(frame);
-  Affine2& a = motion_[mi];
-  a = Affine2{};
+  SwayMap& a = motion_[mi];
+  a = SwayMap{};
   motion_valid_[mi] = 1;
   if (!params.compensate_sway) return true;
   const int b = border_start_[k], n = border_start_[k + 1] - b;
@@ -697,6 +643,7 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
       continue;
     fit_src_[static_cast<std::size_t>(m)] = border_capture_[static_cast<std::size_t>(b + i)];
     fit_dst_[static_cast<std::size_t>(m)] = q;
+    fit_z_[static_cast<std::size_t>(m)] = border_z_[static_cast<std::size_t>(b + i)];
     grow_box(tracked, q);
     ++m;
   }
@@ -715,7 +662,7 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
   // made, pairs far from the fit are dropped, the fit is made again. Features
   // dragged by the arm or on a fold of cloth are the outliers here.
   std::uint8_t* keep = lk_status_.data();
-  Affine2 fit = a;
+  SwayMap fit = a;
   for (int pass = 0; pass < 2; ++pass) {
     for (int i = 0; i < m; ++i) {
       float px, py;
@@ -726,8 +673,8 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
     }
     const float cut = std::max(1.0f, 2.5f * median_of(scratch_y_, static_cast<std::size_t>(m)));
     for (int i = 0; i < m; ++i) keep[i] = scratch_x_[static_cast<std::size_t>(i)] <= cut ? 1 : 0;
-    Affine2 next;
-    const bool ok = params.sway_model == SwayModel::Affine ? fit_affine(fit_src_.data(), fit_dst_.data(), keep, m, next)
+    SwayMap next;
+    const bool ok = params.sway_model != SwayModel::Similarity ? fit_affine(fit_src_.data(), fit_dst_.data(), keep, m, next)
                                                            : fit_similarity(fit_src_.data(), fit_dst_.data(), keep, m, next);
     if (!ok) return true;
     fit = next;
@@ -735,8 +682,13 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
   // A body sways and turns a little; a fit that scales or rotates a lot is a
   // bad fit on a thin ring: keep the translation then.
   const float sx = std::hypot(fit.m[0], fit.m[3]), sy = std::hypot(fit.m[1], fit.m[4]);
-  if (std::fabs(sx - 1.f) < 0.1f && std::fabs(sy - 1.f) < 0.1f && std::fabs(std::atan2(fit.m[3], fit.m[0])) < 0.15f)
-    a = fit;
+  if (!(std::fabs(sx - 1.f) < 0.1f && std::fabs(sy - 1.f) < 0.1f && std::fabs(std::atan2(fit.m[3], fit.m[0])) < 0.15f))
+    return true;
+  a = fit;
+  if (params.sway_model == SwayModel::AffineDepth)
+    fit_parallax(fit_src_.data(), fit_dst_.data(), fit_z_.data(), keep, m,
+                 ParallaxFitParams{.min_depth_span_m = params.sway_min_depth_span_m},
+                 {scratch_x_.data(), scratch_x_.size()}, a);
   return true;
 }
 
@@ -756,10 +708,10 @@ bool Tracker::on_body(DepthView depth, float u, float v, int hole) const noexcep
   return n >= 5;
 }
 
-bool Tracker::point_seen(float cu, float cv_, double z_m, const Affine2& a, DepthView depth,
+bool Tracker::point_seen(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth,
                          const TrackParams& params) const noexcept {
   float mu, mv, du, dv;
-  a.apply(cu, cv_, mu, mv);
+  a.apply(cu, cv_, static_cast<float>(z_m), mu, mv);
   camera_.color_to_depth(mu, mv, z_m, du, dv);
   const int px = static_cast<int>(std::lround(du)), py = static_cast<int>(std::lround(dv));
   const double z_mm = z_m * 1000.0, near_mm = params.visible_near_m * 1000.0, far_mm = params.visible_far_m * 1000.0;
@@ -779,7 +731,7 @@ bool Tracker::point_seen(float cu, float cv_, double z_m, const Affine2& a, Dept
 
 bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
                         const TrackParams& params) const noexcept {
-  const Affine2& a = motion(hole, frame);
+  const SwayMap& a = motion(hole, frame);
   OpenMesh::Vec3d pts[4];
   int n = 0;
   OpenMesh::Vec3d c(0, 0, 0);
@@ -800,7 +752,7 @@ bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int fra
 int Tracker::update_region(int hole, int frame, DepthView depth, const TrackParams& params) {
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   const cv::Rect r = region_roi_[k];
-  const Affine2& a = motion(hole, frame);
+  const SwayMap& a = motion(hole, frame);
   int left = 0;
   for (int y = r.y; y < r.y + r.height; ++y) {
     const std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y);
@@ -821,7 +773,7 @@ int Tracker::part_overlap(int hole, int frame, DepthView depth, const TrackParam
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   const int b = feat_start_[k], n = feat_start_[k + 1] - b;
   // Frame pixel -> capture pixel: the inverse of the sway map.
-  const Affine2& a = motion(hole, frame);
+  const SwayMap& a = motion(hole, frame);
   const float det = a.m[0] * a.m[4] - a.m[1] * a.m[3];
   if (!(std::fabs(det) > 1e-6f)) return 0;
   const float i0 = a.m[4] / det, i1 = -a.m[1] / det, i3 = -a.m[3] / det, i4 = a.m[0] / det;
@@ -881,7 +833,7 @@ bool Tracker::recovered_pixel(int x, int y, int& frame, float& fx, float& fy) co
     return false;
   }
   if (frame < 0) return false;
-  motion(hole, frame).apply(static_cast<float>(x), static_cast<float>(y), fx, fy);
+  motion(hole, frame).apply(static_cast<float>(x), static_cast<float>(y), zhid_buf_.at<float>(y, x), fx, fy);
   return true;
 }
 

@@ -46,8 +46,11 @@
 // capture -> source and an affine map (or a similarity, SwayModel) is fitted
 // by least squares with two rounds of outlier rejection around the median
 // translation (calib3d's RANSAC fits are not among our OpenCV modules); the
-// median translation alone when few features survive. Texture maps
-// capture-frame projections of recovered vertices through it.
+// median translation alone when few features survive. AffineDepth (the
+// default) then fits, over the features kept, the affine map plus a term
+// linear in each feature's capture depth: the parallax of a turn, which put
+// the recovered colour of a turning belly a pixel off. Texture maps
+// capture-frame projections of recovered vertices, at their depth, through it.
 //
 // Features and LK: core/lk_flow (corner selection and pyramidal LK of our
 // own, bit-identical on arm64 and x86-64), pyramids built only around each
@@ -72,6 +75,7 @@
 #include "core/lk_flow.h"
 #include "core/mesh.h"
 #include "core/source_rule.h"
+#include "core/sway_map.h"
 
 namespace boothscan::core {
 
@@ -108,18 +112,11 @@ class CameraModel {
   double r_[9]{1, 0, 0, 0, 1, 0, 0, 0, 1}, t_[3]{};
 };
 
-// A 2-D affine map of colour pixels (capture frame -> another frame).
-struct Affine2 {
-  float m[6]{1, 0, 0, 0, 1, 0};
-  void apply(float x, float y, float& ox, float& oy) const noexcept {
-    ox = m[0] * x + m[1] * y + m[2];
-    oy = m[3] * x + m[4] * y + m[5];
-  }
-};
-
 inline constexpr int kMaxHoleFeatures = 64, kMaxBorderFeatures = 128;
 
-enum class SwayModel : std::uint8_t { Similarity, Affine };
+// Similarity and Affine: image-plane maps; AffineDepth: affine plus parallax
+// (SwayMap::dz), fitted where the body ring spans some depth.
+enum class SwayModel : std::uint8_t { Similarity, Affine, AffineDepth };
 
 struct TrackParams {
   // Default measured on the synth scenarios (tests/integration/texture_test.cpp
@@ -161,8 +158,9 @@ struct TrackParams {
   int overlap_radius_px = 6;            // the part around each tracked feature, for the onset
   int stable_frames = 4;
   bool compensate_sway = true;          // map recovered UVs through the body's motion
-  SwayModel sway_model = SwayModel::Affine;  // a turning torso foreshortens: affine fits it better
+  SwayModel sway_model = SwayModel::AffineDepth;  // measured best (tests/quality/texture_quality_test.cpp)
   int min_sway_features = 6;            // below: median translation; below 3: identity
+  double sway_min_depth_span_m = 0.02;  // AffineDepth: features spanning less depth (10th-90th %) fit no parallax
 };
 
 // Warnings: the input was poor but a valid result was still produced.
@@ -223,7 +221,7 @@ class Tracker {
   std::span<const std::int16_t> face_frame() const noexcept { return {face_frame_.data(), n_faces_}; }
   std::span<const HoleTrack> holes() const noexcept { return {holes_.data(), n_holes_}; }
   // Capture-frame colour pixels -> frame `frame` colour pixels around hole `hole`.
-  const Affine2& motion(int hole, int frame) const noexcept;
+  const SwayMap& motion(int hole, int frame) const noexcept;
   const CameraModel& camera() const noexcept { return camera_; }
   // True when capture-frame colour pixel (x, y) shows visible body near hole
   // `hole`'s depth, away from every occluding part (after a run() that found
@@ -250,7 +248,7 @@ class Tracker {
   bool build_pyramid(const ColorView& color, int slot, bool frame_features, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
-  bool point_seen(float cu, float cv_, double z_m, const Affine2& a, DepthView depth,
+  bool point_seen(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth,
                   const TrackParams& params) const noexcept;
   int update_region(int hole, int frame, DepthView depth, const TrackParams& params);
   int part_overlap(int hole, int frame, DepthView depth, const TrackParams& params);
@@ -295,7 +293,7 @@ class Tracker {
   std::vector<cv::Point2f> hole_f_;             // median feature per (hole, frame): max_holes x max_frames
   std::vector<int> votes_;                      // occluder votes per hole: max_holes x 256
   std::vector<int> processed_;                  // frames tracked, newest first
-  std::vector<Affine2> motion_;                 // max_holes x max_frames
+  std::vector<SwayMap> motion_;                 // max_holes x max_frames
   std::vector<std::uint8_t> motion_valid_;
 
   // Points.
@@ -304,6 +302,7 @@ class Tracker {
   std::vector<float> lk_err_;
   std::vector<cv::Point2f> feat_at_;            // positions per frame: max_frames x total features
   std::vector<cv::Point2f> border_capture_, border_frame_, fit_src_, fit_dst_;
+  std::vector<float> border_z_, fit_z_;  // capture depth (m) of each border feature, of each pair fitted
   std::vector<cv::Point2f> corners_;
   std::vector<float> scratch_x_, scratch_y_;
   // The occluding part per hole: mask (ROI of the run), flood queue, and up to

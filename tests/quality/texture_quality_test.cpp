@@ -151,7 +151,7 @@ struct Outcome {
 };
 
 Outcome run_case(Case c, SourceRule rule, bool sway_comp = true, int repeats = 3,
-                 SwayModel model = SwayModel::Affine) {
+                 SwayModel model = TrackParams{}.sway_model) {
   const Sequence& s = sequence(c);
   static Tracker tracker{Limits{}};
   static Texturer texturer{Limits{}};
@@ -218,6 +218,7 @@ TEST(TextureQuality, ComparesSourceRulesOnSynthScenarios) {
       if (rule != SourceRule::Displacement && c.sway) {
         print_row(c, rule, "no-comp", run_case(c, rule, false));
         print_row(c, rule, "simil", run_case(c, rule, true, 3, SwayModel::Similarity));
+        print_row(c, rule, "affine", run_case(c, rule, true, 3, SwayModel::Affine));
       }
     }
 }
