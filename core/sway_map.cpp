@@ -100,22 +100,21 @@ bool fit_parallax(const cv::Point2f* src, const cv::Point2f* dst, const float* z
   const Eigen::Vector4d pu = ldlt.solve(rhs_u), pv = ldlt.solve(rhs_v);
   if (!pu.allFinite() || !pv.allFinite()) return false;
   if (std::hypot(pu[3], pv[3]) * (z_hi - z_lo) > params.max_parallax_px) return false;
-  // The depth term must explain part of what the affine map leaves: two more
-  // parameters always lower the residual a little, and fitting noise would
-  // move the texels of a body that did not turn.
-  const Eigen::LDLT<Eigen::Matrix3d> ldlt3(normal.topLeftCorner<3, 3>());
-  if (ldlt3.info() != Eigen::Success || !ldlt3.isPositive()) return false;
-  const Eigen::Vector3d au = ldlt3.solve(rhs_u.head<3>()), av = ldlt3.solve(rhs_v.head<3>());
-  double rss_affine = 0, rss_depth = 0;
+  // The depth term must explain part of what the map it would replace
+  // leaves: two more parameters always lower the residual a little, and
+  // fitting noise would move the texels of a body that did not turn.
+  double rss_before = 0, rss_depth = 0;
   for (int i = 0; i < n; ++i) {
     if (!keep[i] || !(z[i] > 0) || !std::isfinite(z[i])) continue;
     const Eigen::Vector4d row(src[i].x - cx, src[i].y - cy, 1.0, std::clamp(z[i], z_lo, z_hi) - z0);
-    const double eu3 = row.head<3>().dot(au) - dst[i].x, ev3 = row.head<3>().dot(av) - dst[i].y;
-    const double eu4 = row.dot(pu) - dst[i].x, ev4 = row.dot(pv) - dst[i].y;
-    rss_affine += eu3 * eu3 + ev3 * ev3;
-    rss_depth += eu4 * eu4 + ev4 * ev4;
+    float bu, bv;
+    out.apply(src[i].x, src[i].y, bu, bv);
+    const double eu = bu - dst[i].x, ev = bv - dst[i].y;
+    const double du = row.dot(pu) - dst[i].x, dv = row.dot(pv) - dst[i].y;
+    rss_before += eu * eu + ev * ev;
+    rss_depth += du * du + dv * dv;
   }
-  if (!(rss_depth <= (1 - params.min_residual_drop) * rss_affine)) return false;
+  if (!(rss_depth <= (1 - params.min_residual_drop) * rss_before)) return false;
   SwayMap fit;
   for (int j = 0; j < 2; ++j) {
     fit.m[j] = static_cast<float>(pu[j]);

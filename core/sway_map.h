@@ -41,9 +41,10 @@ struct ParallaxFitParams {
   double min_depth_span_m = 0.02;  // the pairs' depths (10th to 90th percentile) must span this
   double max_parallax_px = 4;      // |dz| x that span above this is no turn of a body: rejected
   int min_pairs = 8;
-  // The depth term must remove this share of the affine map's squared
-  // residual (measured on synth: 0.2 keeps a body that did not turn on the
-  // affine map, as exact as before, and takes the turn of a swaying one).
+  // The fit must remove this share of the squared residual the given map
+  // (`out`, the affine fit of the same pairs) leaves. Measured on synth: 0.2
+  // keeps a body that did not turn on its affine map, as exact as before,
+  // and takes the turn of a swaying one.
   double min_residual_drop = 0.2;
 };
 
@@ -53,8 +54,9 @@ struct ParallaxFitParams {
 // clamps z to their 10th..90th percentile range widened by its own width on
 // each side (a hidden belly lies in front of every feature around it; a turn's
 // parallax is linear in depth, so a little extrapolation holds). False (out
-// unchanged) when params are not met, or the depth term explains too little.
-// `scratch` holds at least n floats.
+// unchanged) when params are not met, or when the fit lowers the squared
+// residual of the map `out` holds on entry (the affine fit of the same pairs)
+// by less than min_residual_drop. `scratch` holds at least n floats.
 bool fit_parallax(const cv::Point2f* src, const cv::Point2f* dst, const float* z, const std::uint8_t* keep, int n,
                   const ParallaxFitParams& params, std::span<float> scratch, SwayMap& out);
 

@@ -119,7 +119,7 @@ inline constexpr int kMaxHoleFeatures = 64, kMaxBorderFeatures = 128;
 enum class SwayModel : std::uint8_t { Similarity, Affine, AffineDepth };
 
 struct TrackParams {
-  // Default measured on the synth scenarios (tests/integration/texture_test.cpp
+  // Default measured on the synth scenarios (tests/quality/texture_quality_test.cpp
   // prints the comparison).
   SourceRule rule = SourceRule::Visibility;  // config: core.track.source_rule
   int max_features = 40;                // per hole, on the occluding part (at most kMaxHoleFeatures)
@@ -158,7 +158,7 @@ struct TrackParams {
   int overlap_radius_px = 6;            // the part around each tracked feature, for the onset
   int stable_frames = 4;
   bool compensate_sway = true;          // map recovered UVs through the body's motion
-  SwayModel sway_model = SwayModel::AffineDepth;  // measured best (tests/quality/texture_quality_test.cpp)
+  SwayModel sway_model = SwayModel::AffineDepth;  // measured best (same test)
   int min_sway_features = 6;            // below: median translation; below 3: identity
   double sway_min_depth_span_m = 0.02;  // AffineDepth: features spanning less depth (10th-90th %) fit no parallax
 };

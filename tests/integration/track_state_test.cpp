@@ -3,6 +3,7 @@
 // left in its buffers reaches the next.
 #include <gtest/gtest.h>
 
+#include <iterator>
 #include <memory>
 #include <string>
 #include <vector>
@@ -67,8 +68,11 @@ Outcome outcome(Tracker& tracker, const Case& k) {
   for (const HoleTrack& h : tracker.holes()) {
     o.onsets.push_back(h.onset_frame);
     o.sources.push_back(h.source_frame);
-    for (int f = 0; f < static_cast<int>(k.frames.colors.size()); ++f)
-      for (float m : tracker.motion(h.hole, f).m) o.motion.push_back(m);
+    for (int f = 0; f < static_cast<int>(k.frames.colors.size()); ++f) {
+      const SwayMap& map = tracker.motion(h.hole, f);
+      o.motion.insert(o.motion.end(), std::begin(map.m), std::end(map.m));
+      o.motion.insert(o.motion.end(), {map.dz[0], map.dz[1], map.z0, map.z_lo, map.z_hi});
+    }
   }
   return o;
 }

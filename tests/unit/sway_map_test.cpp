@@ -71,7 +71,7 @@ TEST(SwayMap, ParallaxFollowsATurningBodyWhereAnAffineMapCannot) {
   const int n = static_cast<int>(p.src.size());
   SwayMap affine;
   ASSERT_TRUE(fit_affine(p.src.data(), p.dst.data(), p.keep.data(), n, affine));
-  SwayMap parallax;
+  SwayMap parallax = affine;  // as core/track calls it: the affine fit is the map to beat
   std::vector<float> scratch(p.src.size());
   ASSERT_TRUE(fit_parallax(p.src.data(), p.dst.data(), p.z.data(), p.keep.data(), n, {}, scratch, parallax));
   const double affine_err = front_error_px(affine, turn_deg, shift_m, false);
@@ -85,13 +85,14 @@ TEST(SwayMap, ParallaxFollowsATurningBodyWhereAnAffineMapCannot) {
 TEST(SwayMap, PureShiftGivesNoParallaxAndTheSameMapAtEveryDepth) {
   Pairs p = ring_pairs(0, 0.02);
   SwayMap map;
+  ASSERT_TRUE(fit_affine(p.src.data(), p.dst.data(), p.keep.data(), static_cast<int>(p.src.size()), map));
   std::vector<float> scratch(p.src.size());
-  ASSERT_TRUE(fit_parallax(p.src.data(), p.dst.data(), p.z.data(), p.keep.data(), static_cast<int>(p.src.size()), {},
-                           scratch, map));
+  fit_parallax(p.src.data(), p.dst.data(), p.z.data(), p.keep.data(), static_cast<int>(p.src.size()), {},
+               scratch, map);  // taken or not: either map must hold at every depth
   // A sideways shift moves nearer points a little more (1/z): still well under a pixel across the torso.
   float u0, v0, u1, v1;
-  map.apply(320, 240, map.z_lo, u0, v0);
-  map.apply(320, 240, map.z_hi, u1, v1);
+  map.apply(320, 240, 2.10f, u0, v0);
+  map.apply(320, 240, 2.25f, u1, v1);
   EXPECT_LT(std::hypot(u1 - u0, v1 - v0), 0.2);
   EXPECT_LT(front_error_px(map, 0, 0.02, true), 0.05);
 }
@@ -102,6 +103,7 @@ TEST(SwayMap, TrackingNoiseOnABodyThatStoodStillFitsNoParallax) {
   std::normal_distribution<float> noise(0, 0.1f);  // LK's error on a still body, pixels
   for (cv::Point2f& q : p.dst) q += cv::Point2f(noise(rng), noise(rng));
   SwayMap map;
+  ASSERT_TRUE(fit_affine(p.src.data(), p.dst.data(), p.keep.data(), static_cast<int>(p.src.size()), map));
   std::vector<float> scratch(p.src.size());
   EXPECT_FALSE(fit_parallax(p.src.data(), p.dst.data(), p.z.data(), p.keep.data(), static_cast<int>(p.src.size()), {},
                             scratch, map))
