@@ -73,9 +73,11 @@ bool fit_affine(const cv::Point2f* src, const cv::Point2f* dst, const std::uint8
 
 bool fit_parallax(const cv::Point2f* src, const cv::Point2f* dst, const float* z, const std::uint8_t* keep, int n,
                   const ParallaxFitParams& params, std::span<float> scratch, SwayMap& out) {
+  if (scratch.size() < static_cast<std::size_t>(std::max(n, 0))) return false;
+  auto used = [&](int i) { return keep[i] && z[i] > 0 && std::isfinite(z[i]); };
   std::size_t m = 0;
   for (int i = 0; i < n; ++i)
-    if (keep[i] && z[i] > 0 && std::isfinite(z[i]) && m < scratch.size()) scratch[m++] = z[i];
+    if (used(i)) scratch[m++] = z[i];
   if (static_cast<int>(m) < params.min_pairs) return false;
   std::sort(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(m));
   const float z_lo = scratch[m / 10], z_hi = scratch[m - 1 - m / 10], z0 = scratch[m / 2];
@@ -83,14 +85,17 @@ bool fit_parallax(const cv::Point2f* src, const cv::Point2f* dst, const float* z
   // Centred pixel coordinates keep the normal equations well conditioned.
   double cx = 0, cy = 0;
   for (int i = 0; i < n; ++i)
-    if (keep[i] && z[i] > 0 && std::isfinite(z[i])) cx += src[i].x, cy += src[i].y;
+    if (used(i)) cx += src[i].x, cy += src[i].y;
   cx /= static_cast<double>(m);
   cy /= static_cast<double>(m);
+  auto row_of = [&](int i) {
+    return Eigen::Vector4d(src[i].x - cx, src[i].y - cy, 1.0, std::clamp(z[i], z_lo, z_hi) - z0);
+  };
   Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();
   Eigen::Vector4d rhs_u = Eigen::Vector4d::Zero(), rhs_v = Eigen::Vector4d::Zero();
   for (int i = 0; i < n; ++i) {
-    if (!keep[i] || !(z[i] > 0) || !std::isfinite(z[i])) continue;
-    const Eigen::Vector4d row(src[i].x - cx, src[i].y - cy, 1.0, std::clamp(z[i], z_lo, z_hi) - z0);
+    if (!used(i)) continue;
+    const Eigen::Vector4d row = row_of(i);
     normal.noalias() += row * row.transpose();
     rhs_u += row * dst[i].x;
     rhs_v += row * dst[i].y;
@@ -105,8 +110,8 @@ bool fit_parallax(const cv::Point2f* src, const cv::Point2f* dst, const float* z
   // fitting noise would move the texels of a body that did not turn.
   double rss_before = 0, rss_depth = 0;
   for (int i = 0; i < n; ++i) {
-    if (!keep[i] || !(z[i] > 0) || !std::isfinite(z[i])) continue;
-    const Eigen::Vector4d row(src[i].x - cx, src[i].y - cy, 1.0, std::clamp(z[i], z_lo, z_hi) - z0);
+    if (!used(i)) continue;
+    const Eigen::Vector4d row = row_of(i);
     float bu, bv;
     out.apply(src[i].x, src[i].y, bu, bv);
     const double eu = bu - dst[i].x, ev = bv - dst[i].y;

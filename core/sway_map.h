@@ -56,7 +56,7 @@ struct ParallaxFitParams {
 // parallax is linear in depth, so a little extrapolation holds). False (out
 // unchanged) when params are not met, or when the fit lowers the squared
 // residual of the map `out` holds on entry (the affine fit of the same pairs)
-// by less than min_residual_drop. `scratch` holds at least n floats.
+// by less than min_residual_drop. `scratch` must hold n floats (false otherwise).
 bool fit_parallax(const cv::Point2f* src, const cv::Point2f* dst, const float* z, const std::uint8_t* keep, int n,
                   const ParallaxFitParams& params, std::span<float> scratch, SwayMap& out);
 

@@ -114,7 +114,6 @@ Result<TextureStats> Texturer::run(const Mesh& mesh, const FrameSequence& frames
     vpx_[static_cast<std::size_t>(vh.idx())] = OpenMesh::Vec2f(u, v);
   }
 
-  static constexpr int kDirs[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
   for (auto fh : mesh.faces()) {
     const auto fi = static_cast<std::size_t>(fh.idx());
     const int hole = mesh.data(fh).hole;
@@ -154,7 +153,7 @@ Result<TextureStats> Texturer::run(const Mesh& mesh, const FrameSequence& frames
     const int x0 = static_cast<int>(std::lround(cx)), y0 = static_cast<int>(std::lround(cy));
     int best_x = -1, best_y = -1;
     for (int r = 1; r <= params.unseen_search_px && best_x < 0; ++r)
-      for (const auto& d : kDirs) {
+      for (const auto& d : kEightDirections) {
         const int x = x0 + d[0] * r, y = y0 + d[1] * r;
         if (track.body_texel(hole, x, y)) {
           best_x = x;

@@ -362,16 +362,14 @@ Result<void> Tracker::build_footprints(const Mesh& mesh, const FrameSequence& fr
 // then sees that surface in no earlier frame.
 float Tracker::surrounding_depth(const cv::Mat& part_mask, const cv::Rect& roi, int x, int y,
                                  std::size_t k) const noexcept {
-  static constexpr int kDirs[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
-  const float znear = hole_zmin_[k] - 0.05f, zfar = hole_zmax_[k] + 0.10f;
   double sum = 0, weights = 0;
-  for (const auto& d : kDirs)
+  for (const auto& d : kEightDirections)
     for (int r = 1; r <= kSurroundSearchPx; ++r) {
       const int xx = x + d[0] * r, yy = y + d[1] * r;
       if (xx < roi.x || yy < roi.y || xx >= roi.x + roi.width || yy >= roi.y + roi.height) break;
       if (part_mask.at<std::uint8_t>(yy - roi.y, xx - roi.x) || region_buf_.at<std::uint8_t>(yy, xx)) continue;
       const float z = zvis_buf_.at<float>(yy, xx);
-      if (z < znear || z > zfar) continue;
+      if (!at_body_depth(k, z)) continue;
       const double w = 1.0 / (r * (d[0] != 0 && d[1] != 0 ? std::numbers::sqrt2 : 1.0));
       sum += w * z;
       weights += w;
@@ -385,9 +383,11 @@ bool Tracker::body_texel(int hole, int x, int y) const noexcept {
     return false;
   if (inner_buf_.at<std::uint8_t>(y, x)) return false;
   if (regions_ready_ && region_buf_.at<std::uint8_t>(y, x)) return false;  // hidden, or an occluding part
-  const float z = zvis_buf_.at<float>(y, x);
-  const std::size_t k = static_cast<std::size_t>(hole - 1);
-  return z >= hole_zmin_[k] - 0.05f && z <= hole_zmax_[k] + 0.10f;
+  return at_body_depth(static_cast<std::size_t>(hole - 1), zvis_buf_.at<float>(y, x));
+}
+
+bool Tracker::at_body_depth(std::size_t k, float z_m) const noexcept {
+  return z_m >= hole_zmin_[k] - 0.05f && z_m <= hole_zmax_[k] + 0.10f;
 }
 
 // The grey levels and pyramid of `color` around each hole's points: its
@@ -595,14 +595,13 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
     if (auto r = dilation_.run(mask, eroded, ring_inner_kernel_); !r)
       return fail(r.error().code, "track: inner ring (ring_inner_px " + std::to_string(params.ring_inner_px) +
                                       "): " + r.error().message);
-    const float znear = hole_zmin_[k] - 0.05f, zfar = hole_zmax_[k] + 0.10f;
     for (int y = 0; y < roi.height; ++y) {
       std::uint8_t* r = ring.ptr<std::uint8_t>(y);
       const std::uint8_t* near_part = eroded.ptr<std::uint8_t>(y);
       const std::uint8_t* in = inner.ptr<std::uint8_t>(y + roi.y) + roi.x;
       const float* z = zvis.ptr<float>(y + roi.y) + roi.x;
       for (int x = 0; x < roi.width; ++x)
-        if (r[x] && (near_part[x] || in[x] || z[x] < znear || z[x] > zfar)) r[x] = 0;
+        if (r[x] && (near_part[x] || in[x] || !at_body_depth(k, z[x]))) r[x] = 0;
     }
     if (max_border > 0) {
       const int found = corner_selector_.select(grey, roi, grey_view(ring), max_border, params.feature_quality,
@@ -821,9 +820,8 @@ bool Tracker::recovered_pixel(int x, int y, int& frame, float& fx, float& fy) co
   if (frame == kUnseen && capture_index_ >= 0) {
     // As core/texture colours an unseen face: the nearest visible body texel
     // of the capture frame along 8 directions, never the occluder.
-    static constexpr int kDirs[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
     for (int r = 1; r <= kUnseenSearchPx; ++r)
-      for (const auto& d : kDirs)
+      for (const auto& d : kEightDirections)
         if (body_texel(hole, x + d[0] * r, y + d[1] * r)) {
           frame = capture_index_;
           fx = static_cast<float>(x + d[0] * r);

@@ -113,6 +113,8 @@ class CameraModel {
 };
 
 inline constexpr int kMaxHoleFeatures = 64, kMaxBorderFeatures = 128;
+// The 8 pixel steps (dx, dy) searched for the nearest body pixel around a hidden one.
+inline constexpr int kEightDirections[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
 
 // Similarity and Affine: image-plane maps; AffineDepth: affine plus parallax
 // (SwayMap::dz), fitted where the body ring spans some depth.
@@ -256,6 +258,9 @@ class Tracker {
                  const TrackParams& params) const noexcept;
   float footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept;
   float surrounding_depth(const cv::Mat& part_mask, const cv::Rect& roi, int x, int y, std::size_t k) const noexcept;
+  // Depth z_m (metres) in the band of hole k's visible body: 5 cm nearer
+  // than its filled patch to 10 cm farther (not the arm, not the wall).
+  bool at_body_depth(std::size_t k, float z_m) const noexcept;
 
   Limits limits_;
   std::size_t max_faces_, max_vertices_, max_holes_, max_frames_;
