@@ -36,6 +36,13 @@ bool BridgeBuilder::on_body_boundary(const Mesh& mesh, const CurtainMarks& marks
   return behind(a) || behind(b);
 }
 
+bool BridgeBuilder::closes_to(const Mesh& mesh, Mesh::VertexHandle from, Mesh::VertexHandle to) const {
+  // What the fill (stage 8) accepts as a loop's side: a free boundary
+  // halfedge in loop order, or a bridge between vertices no edge joins.
+  const auto h = mesh.find_halfedge(from, to);
+  return h.is_valid() ? mesh.is_boundary(h) : mesh.point(from) != mesh.point(to);
+}
+
 std::uint8_t BridgeBuilder::vote(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle first,
                                  int edges) {
   std::fill(votes_.begin(), votes_.end(), std::uint16_t{0});
@@ -92,8 +99,8 @@ Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& mar
   if (mesh.n_vertices() > max_vertices_ || mesh.n_halfedges() > max_halfedges_)
     return fail(Errc::LimitExceeded, "bridge: mesh of " + std::to_string(mesh.n_vertices()) +
                                          " vertices exceeds core.limits.max_samples / core.limits.max_triangles");
-  if (!(params.max_bridge_px >= 0) || params.min_loop_vertices < 3)
-    return fail(Errc::InvalidInput, "bridge: BridgeParams::max_bridge_px must be >= 0 and "
+  if (!(params.max_bridge_px >= 0) || !(params.bridge_depth_scale_m >= 0) || params.min_loop_vertices < 3)
+    return fail(Errc::InvalidInput, "bridge: BridgeParams::max_bridge_px and bridge_depth_scale_m must be >= 0 and "
                                     "min_loop_vertices >= 3");
   BridgeStats stats;
   loops_.clear();
@@ -147,8 +154,23 @@ Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& mar
   std::sort(chains_.begin(), chains_.end(), [](const Chain& a, const Chain& b) {
     return a.edges != b.edges ? a.edges > b.edges : a.first.idx() < b.first.idx();
   });
+  link_chains(mesh, params, stats);
+  return stats;
+}
+
+void BridgeBuilder::link_chains(const Mesh& mesh, const BridgeParams& params, BridgeStats& stats) {
   auto pixel_distance = [&](Mesh::VertexHandle a, Mesh::VertexHandle b) {
     return static_cast<double>((mesh.data(a).pixel - mesh.data(b).pixel).norm());
+  };
+  // Eq. 2 bridges across the arm to the vertex with little x and z
+  // difference. A chain start at another depth is, at the same distance,
+  // often on another stretch of the body (the chest showing between two
+  // forearms, 7 cm nearer than the flank the chain ended on), so depth
+  // lengthens the distance.
+  auto bridge_cost = [&](Mesh::VertexHandle a, Mesh::VertexHandle b) {
+    const double d = pixel_distance(a, b);
+    if (!(params.bridge_depth_scale_m > 0)) return d;
+    return d * (1 + std::abs(mesh.point(a)[2] - mesh.point(b)[2]) / params.bridge_depth_scale_m);
   };
   for (std::size_t s = 0; s < chains_.size(); ++s) {
     if (chains_[s].used) continue;
@@ -157,13 +179,23 @@ Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& mar
     std::uint8_t id = chains_[s].occluder;
     const auto loop_start = mesh.from_vertex_handle(chains_[s].first);
     std::size_t c = s;
+    // Where the current chain's vertices begin in out_, and whether the loop
+    // reached it through a copy of its first vertex.
+    std::size_t chain_begin = 0;
+    bool enter_past_first = false;
     for (;;) {
       Chain& chain = chains_[c];
       chain.used = true;
-      // The chain's vertices but its last: from_vertex of each halfedge.
+      chain.loop = s + 1;
+      chain_begin = out_count_;
+      // The chain's vertices but its last: from_vertex of each halfedge. A
+      // chain entered through a copy of its first vertex (core/vertex_split)
+      // leaves that copy out: the bridge runs from the copy's twin to the
+      // chain's second vertex, and the copy's own boundary edge stays open
+      // as a slit of no area.
       auto h = chain.first;
       for (int k = 0; k < chain.edges; ++k) {
-        push(mesh.from_vertex_handle(h), false);
+        if (k > 0 || !enter_past_first) push(mesh.from_vertex_handle(h), false);
         h = mesh.next_halfedge_handle(h);
       }
       const auto end = mesh.to_vertex_handle(chain.last);
@@ -181,22 +213,43 @@ Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& mar
         if (start != end) {
           const auto existing = mesh.find_halfedge(end, start);
           if (existing.is_valid() && !mesh.is_boundary(existing)) continue;
-          // Copies of one split vertex (core/vertex_split): an edge between
-          // them would have no length, and its face no area.
-          if (mesh.point(start) == mesh.point(end)) continue;
+          // Copies of one split vertex (core/vertex_split) are one point of
+          // the boundary: the loop goes on along that chain, past the copy
+          // (an edge between copies would have no length). A chain of one
+          // edge has nothing past its copy.
+          if (mesh.point(start) == mesh.point(end) && chains_[k].edges < 2) continue;
         }
-        const double d = pixel_distance(end, start);
+        const double d = bridge_cost(end, start);
         if (d < best) best = d, next = k;
       }
-      const double home = pixel_distance(end, loop_start);
-      if (next == chains_.size() || best > params.max_bridge_px || home <= best) {
+      const double home = bridge_cost(end, loop_start);
+      const bool too_far =
+          next < chains_.size() && pixel_distance(end, mesh.from_vertex_handle(chains_[next].first)) > params.max_bridge_px;
+      if (next == chains_.size() || too_far || home <= best) {
         // Close the loop: back to its own start, by a bridge edge unless the
         // chain already arrived there.
-        if (end != loop_start) push(end, true);
+        if (end == loop_start) break;
+        if (closes_to(mesh, end, loop_start)) {
+          push(end, true);
+          break;
+        }
+        // A copy of the start is the start: the loop closes from the vertex
+        // before it. Otherwise an edge with a face on the hole's side joins
+        // the two (that face lies between them, so no bridge can): the loop
+        // leaves out its last chain (unless that is its only one), and then
+        // vertices from its end, until it can close; what they bounded
+        // stays an open notch.
+        if (mesh.point(end) != mesh.point(loop_start) && chain_begin > 0) out_count_ = chain_begin;
+        while (out_count_ > 1 && out_count_ <= max_loop_ + 1 && !closes_to(mesh, out_[out_count_ - 1], loop_start))
+          --out_count_;
+        if (out_count_ >= 1 && out_count_ <= max_loop_ + 1) out_bridge_[out_count_ - 1] = 1;
         break;
       }
-      // Bridge to the next chain (no edge when it starts where this ends).
-      if (end != mesh.from_vertex_handle(chains_[next].first)) push(end, true);
+      // Bridge to the next chain (no edge when it starts where this ends, or
+      // at a copy of where it ends).
+      const auto next_start = mesh.from_vertex_handle(chains_[next].first);
+      enter_past_first = next_start != end && mesh.point(next_start) == mesh.point(end);
+      if (end != next_start) push(end, true);
       c = next;
     }
     out_overflow_ = out_count_ > max_loop_;
@@ -210,13 +263,18 @@ Result<BridgeStats> BridgeBuilder::run(const Mesh& mesh, const CurtainMarks& mar
     }
     // A loop that winds like a face's outline encloses no hole (a chain and
     // its own chord around a bulge of the body's boundary).
+    // Its chains are free again for the loops after it: a loop begins at the
+    // longest chain left, and when that chain's own loop is such a notch
+    // the chains are still the boundary of a hole another loop will need
+    // (side-step: the arm's upper edge, its longest chain, was left out).
     if (area2 >= 0.0 && !out_overflow_) {
       ++stats.notches;
+      for (Chain& chain : chains_)
+        if (chain.loop == s + 1) chain.used = false;
       continue;
     }
     emit(id, chains_[s].first, bridged, params, stats);
   }
-  return stats;
 }
 
 }  // namespace boothscan::core

@@ -14,9 +14,14 @@
 //    the occluder's own rim (the paper's "intermediate points"). The hole
 //    behind the occluder is then closed by bridge edges, the paper's bridging
 //    triangles' separating side: from the end of a chain to the nearest start
-//    of another chain (at most max_bridge_px away, behind any occluder: two
-//    crossed forearms hide one region), or back to the loop's own start when
-//    that is nearer. The loop's occluder is the one its chains vote for. So the body's boundary above and below
+//    of another chain (nearest in pixels lengthened by the depth difference,
+//    as eq. 2 asks for little z difference; at most max_bridge_px away,
+//    behind any occluder: two crossed forearms hide one region), or back to
+//    the loop's own start when that is nearer. A chain that starts at a copy
+//    of where the last one ended (a split vertex) is entered past the copy.
+//    When the way home is barred (an edge with a face on the hole's side
+//    already joins the two ends) the loop leaves out its last chain instead
+//    of failing in the fill. The loop's occluder is the one its chains vote for. So the body's boundary above and below
 //    an arm that enters from the side becomes one loop across the arm's
 //    footprint, and no vertex of the occluder is ever on a hole loop (a loop
 //    through the arm's rim would be filled with curtain-like faces).
@@ -49,6 +54,16 @@ struct BridgeParams {
   // Longest bridge edge from one chain to the next, pixels; the edge that
   // closes a loop back to its own start has no limit.
   double max_bridge_px = 48.0;
+  // A chain links to the unused chain start nearest by pixel distance times
+  // (1 + |depth difference| / bridge_depth_scale_m); 0 = pixel distance
+  // alone. Measured: mean hidden completeness over synth noise seeds, open
+  // booth (filled faces crossing the occluder, all seeds together):
+  //   scale  both-arms 1-16  both-arms 17-28  side-step 1-10  arm-across 1-20
+  //   0         74.4 %             -           76.1 % (8)        85.8 %
+  //   0.1       82.6 %          80.2 %         84.9 % (0)        85.2 %
+  //   0.2       83.6 %          77.4 %         90.2 % (0)        85.6 %
+  //   0.3       84.1 %             -           90.2 % (0)        85.6 %
+  double bridge_depth_scale_m = 0.1;
   // Loops with fewer vertices are notches, not holes: left to repair.
   int min_loop_vertices = 4;
 };
@@ -83,9 +98,16 @@ class BridgeBuilder {
     int edges = 0;
     std::uint8_t occluder = 0;
     bool used = false;
+    std::size_t loop = 0;  // 1 + index of the chain whose loop last took it
   };
   bool on_body_boundary(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle h) const;
+  // True when `from` -> `to` can be a side of a loop: a boundary halfedge in
+  // that direction, or two distinct points no edge joins (a bridge).
+  bool closes_to(const Mesh& mesh, Mesh::VertexHandle from, Mesh::VertexHandle to) const;
   std::uint8_t vote(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle first, int edges);
+  // Links the open chains (sorted, none used) into loops appended to
+  // loops_ (see the file comment).
+  void link_chains(const Mesh& mesh, const BridgeParams& params, BridgeStats& stats);
   // Appends one vertex to the loop under construction (out_, out_bridge_).
   void push(Mesh::VertexHandle v, bool bridge_after);
   // Appends the next loop from out_ (out_count_ entries) to loops_.

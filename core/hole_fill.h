@@ -52,7 +52,13 @@ struct HoleFillParams {
   bool refine = true;              // split/swap to the surrounding edge density
   double density_alpha = 1.41421356;  // Liepa's alpha: split when alpha*|c-v| exceeds the scales
   int relax_passes = 8;            // maximum sweeps of edge swapping after each split round
-  int fairing_order = 2;           // 0 = no fairing, 1 = membrane (Laplacian), 2 = thin plate (bi-Laplacian)
+  // 0 = no fairing, 1 = membrane (Laplacian), 2 = thin plate (bi-Laplacian).
+  // The membrane is the default: behind a forearm the hole is a strip a few
+  // centimetres high, and the thin plate carries the curvature of a noisy
+  // outer ring into it, bulging the patch 2-3 cm off the body (synth
+  // arm-across, seeds 1-20: hidden completeness higher on 9, lower on 3,
+  // the same on the rest, where the thin plate already fell back to it).
+  int fairing_order = 1;
   // After smoothing, a filled vertex nearer than the depth the camera saw at
   // its pixel plus this is moved back along its ray to there (the
   // Reconstructor does it: it holds the depth). 0 = off.

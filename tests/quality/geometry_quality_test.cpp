@@ -14,6 +14,7 @@
 
 #include "core/metrics.h"
 #include "core/reconstructor.h"
+#include "tests/support/synth_recordings.h"
 #include "tools/synth/synth.h"
 #include "tools/synth/truth.h"
 
@@ -50,15 +51,8 @@ GeometryRun reconstruct_and_evaluate(const Case& c, std::uint64_t seed = 1) {
   EXPECT_TRUE(out) << out.error().message;
   if (!out) return {};
   Reconstructor reconstructor{Limits{}};
-  CaptureView capture;
-  capture.depth_intrinsics = capture.color_intrinsics = out->intrinsics;
-  capture.registration.registered = true;
-  const synth::SynthFrame& frame = out->frames.back();
-  capture.depth_mm = frame.depth_mm.view();
-  if (c.use_background) capture.background_mm = out->background_mm.view();
-  const ColorView colors[1] = {frame.color.view()};
-  capture.colors = colors;
-  auto model = reconstructor.run(capture);
+  const ColorView colors[1] = {out->frames.back().color.view()};
+  auto model = reconstructor.run(test::capture_frame_only(*out, colors, c.use_background));
   EXPECT_TRUE(model) << model.error().message;
   if (!model) return {};
   auto report = evaluate_mesh(*model->mesh, synth::ground_truth(*out));

@@ -23,6 +23,17 @@ core::CaptureView Recording::capture() const {
   return v;
 }
 
+core::CaptureView capture_frame_only(const synth::SynthOutput& out, std::span<const core::ColorView> color,
+                                     bool use_background) {
+  core::CaptureView v;
+  v.depth_intrinsics = v.color_intrinsics = out.intrinsics;
+  v.registration.registered = true;
+  if (!out.frames.empty()) v.depth_mm = out.frames.back().depth_mm.view();
+  if (use_background) v.background_mm = out.background_mm.view();
+  v.colors = color;
+  return v;
+}
+
 core::TextureTruth Recording::truth() const {
   core::TextureTruth t;
   t.intrinsics = out.intrinsics;

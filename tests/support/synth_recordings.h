@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,12 @@ struct Recording {
   core::CaptureView capture() const;  // every frame, the last is the capture frame
   core::TextureTruth truth() const;
 };
+
+// The last frame of `out` alone as the pipeline's input (the geometry
+// cases): its depth, `color` (the views of out.frames.back().color, kept by
+// the caller), registered, and the empty-booth background when asked for.
+core::CaptureView capture_frame_only(const synth::SynthOutput& out, std::span<const core::ColorView> color,
+                                     bool use_background);
 
 // Rendered on first use (30 frames, 640x480, default noise, seed 1), then
 // cached for the life of the process. Aborts the test (ADD_FAILURE) and
