@@ -44,7 +44,7 @@ LoopRun reconstruct(synth::ScenarioId scenario, std::uint64_t seed) {
   return {*model->stats, report->hidden_completeness, report->validity.valid()};
 }
 
-// Before a loop could end at a vertex joined to its start by an edge with a
+// Before, a loop could end at a vertex joined to its start by an edge with a
 // face on the hole's side (the fill refused the loop: seed 9 left its hole
 // open, 14 % complete), and a chain starting at a split copy of where
 // another ended was skipped (seed 4 split its hole in two overlapping
@@ -72,6 +72,20 @@ TEST(HoleLoops, OneLoopGoesRoundBothForearmsOnNoiseSeedsThatBrokeIt) {
     const LoopRun r = reconstruct(synth::ScenarioId::BothArms, seed);
     EXPECT_GE(r.stats.holes_filled, 1) << "seed " << seed;
     EXPECT_GE(r.hidden_completeness, 0.80) << "seed " << seed << ": hidden-surface completeness";
+    EXPECT_TRUE(r.valid) << "seed " << seed;
+  }
+}
+
+// A turned body (side-step): the arm's upper edge is the longest chain, so
+// a loop begins there, and when that loop is dropped as a notch its chains
+// used to stay taken, leaving the arm's upper edge out of every loop
+// (seeds 6, 8, 9: 31, 35, 28 % complete with the depth-weighted linking
+// alone). A dropped loop now gives its chains back.
+TEST(HoleLoops, ALoopDroppedAsANotchGivesItsChainsBackOnATurnedBody) {
+  for (const std::uint64_t seed : {6, 8, 9}) {
+    const LoopRun r = reconstruct(synth::ScenarioId::SideStep, seed);
+    EXPECT_GE(r.stats.holes_filled, 1) << "seed " << seed;
+    EXPECT_GE(r.hidden_completeness, 0.85) << "seed " << seed << ": hidden-surface completeness";
     EXPECT_TRUE(r.valid) << "seed " << seed;
   }
 }
