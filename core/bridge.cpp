@@ -173,7 +173,7 @@ void BridgeBuilder::link_chains(const Mesh& mesh, const BridgeParams& params, Br
     return d * (1 + std::abs(mesh.point(a)[2] - mesh.point(b)[2]) / params.bridge_depth_scale_m);
   };
   for (std::size_t s = 0; s < chains_.size(); ++s) {
-    if (chains_[s].used) continue;
+    if (chains_[s].loop != 0) continue;
     out_count_ = 0;
     out_overflow_ = false;
     std::uint8_t id = chains_[s].occluder;
@@ -185,7 +185,6 @@ void BridgeBuilder::link_chains(const Mesh& mesh, const BridgeParams& params, Br
     bool enter_past_first = false;
     for (;;) {
       Chain& chain = chains_[c];
-      chain.used = true;
       chain.loop = s + 1;
       chain_begin = out_count_;
       // The chain's vertices but its last: from_vertex of each halfedge. A
@@ -206,7 +205,7 @@ void BridgeBuilder::link_chains(const Mesh& mesh, const BridgeParams& params, Br
       double best = std::numeric_limits<double>::infinity();
       std::size_t next = chains_.size();
       for (std::size_t k = 0; k < chains_.size(); ++k) {
-        if (chains_[k].used) continue;
+        if (chains_[k].loop != 0) continue;
         const auto start = mesh.from_vertex_handle(chains_[k].first);
         // Vertices already joined by an edge with a face on the hole's side
         // are not across a hole from each other: that face lies between them.
@@ -270,7 +269,7 @@ void BridgeBuilder::link_chains(const Mesh& mesh, const BridgeParams& params, Br
     if (area2 >= 0.0 && !out_overflow_) {
       ++stats.notches;
       for (Chain& chain : chains_)
-        if (chain.loop == s + 1) chain.used = false;
+        if (chain.loop == s + 1) chain.loop = 0;
       continue;
     }
     emit(id, chains_[s].first, bridged, params, stats);

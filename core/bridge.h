@@ -97,15 +97,14 @@ class BridgeBuilder {
     Mesh::HalfedgeHandle first, last;
     int edges = 0;
     std::uint8_t occluder = 0;
-    bool used = false;
-    std::size_t loop = 0;  // 1 + index of the chain whose loop last took it
+    std::size_t loop = 0;  // 1 + index of the chain whose loop took it; 0 = free
   };
   bool on_body_boundary(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle h) const;
   // True when `from` -> `to` can be a side of a loop: a boundary halfedge in
   // that direction, or two distinct points no edge joins (a bridge).
   bool closes_to(const Mesh& mesh, Mesh::VertexHandle from, Mesh::VertexHandle to) const;
   std::uint8_t vote(const Mesh& mesh, const CurtainMarks& marks, Mesh::HalfedgeHandle first, int edges);
-  // Links the open chains (sorted, none used) into loops appended to
+  // Links the open chains (sorted, all free) into loops appended to
   // loops_ (see the file comment).
   void link_chains(const Mesh& mesh, const BridgeParams& params, BridgeStats& stats);
   // Appends one vertex to the loop under construction (out_, out_bridge_).

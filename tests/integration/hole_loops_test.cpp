@@ -9,39 +9,24 @@
 
 #include <cstdint>
 
-#include "core/metrics.h"
-#include "core/reconstructor.h"
 #include "tests/support/synth_recordings.h"
-#include "tools/synth/synth.h"
-#include "tools/synth/truth.h"
 
 namespace boothscan::core {
 namespace {
 
-struct LoopRun {
-  ReconstructStats stats;
-  double hidden_completeness = 0;
-  bool valid = false;
-};
-
-// Reconstructs the capture frame (the last of synth's default 30) of
-// `scenario` with noise seed `seed`, open booth, and measures it.
-LoopRun reconstruct(synth::ScenarioId scenario, std::uint64_t seed) {
+// The capture frame of `scenario` with noise seed `seed` (open booth,
+// synth's default 30 frames), reconstructed and measured; every hole filled
+// is checked to leave a valid mesh at least `min_completeness` complete.
+test::GeometryRun expect_filled(synth::ScenarioId scenario, std::uint64_t seed, double min_completeness) {
   synth::SynthParams params;
   params.scenario = scenario;
   params.seed = seed;
-  auto out = synth::render_sequence(params);
-  EXPECT_TRUE(out) << out.error().message;
-  if (!out) return {};
-  Reconstructor reconstructor{Limits{}};
-  const ColorView colors[1] = {out->frames.back().color.view()};
-  auto model = reconstructor.run(test::capture_frame_only(*out, colors, false));
-  EXPECT_TRUE(model) << model.error().message;
-  if (!model) return {};
-  auto report = evaluate_mesh(*model->mesh, synth::ground_truth(*out));
-  EXPECT_TRUE(report) << report.error().message;
-  if (!report) return {};
-  return {*model->stats, report->hidden_completeness, report->validity.valid()};
+  const test::GeometryRun r = test::reconstruct_capture_frame(params, false);
+  EXPECT_TRUE(r.ok) << "seed " << seed << ": " << r.error;
+  EXPECT_GE(r.stats.holes_filled, 1) << "seed " << seed;
+  EXPECT_GE(r.report.hidden_completeness, min_completeness) << "seed " << seed << ": hidden-surface completeness";
+  EXPECT_TRUE(r.report.validity.valid()) << "seed " << seed;
+  return r;
 }
 
 // Before, a loop could end at a vertex joined to its start by an edge with a
@@ -52,12 +37,9 @@ LoopRun reconstruct(synth::ScenarioId scenario, std::uint64_t seed) {
 // 80-87 %.
 TEST(HoleLoops, TheHoleBehindOneForearmIsClosedAndFilledOnTenNoiseSeeds) {
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
-    const LoopRun r = reconstruct(synth::ScenarioId::ArmAcross, seed);
-    EXPECT_GE(r.stats.holes_filled, 1) << "seed " << seed;
+    const test::GeometryRun r = expect_filled(synth::ScenarioId::ArmAcross, seed, 0.75);
     EXPECT_EQ(r.stats.holes_left_open, 0) << "seed " << seed;
     EXPECT_EQ(r.stats.holes_too_long, 0) << "seed " << seed;
-    EXPECT_GE(r.hidden_completeness, 0.75) << "seed " << seed << ": hidden-surface completeness";
-    EXPECT_TRUE(r.valid) << "seed " << seed;
   }
 }
 
@@ -68,12 +50,7 @@ TEST(HoleLoops, TheHoleBehindOneForearmIsClosedAndFilledOnTenNoiseSeeds) {
 // (seeds 6, 10, 13: 36, 69, 64 % complete). Depth now lengthens the
 // distance (BridgeParams::bridge_depth_scale_m; eq. 2's small z difference).
 TEST(HoleLoops, OneLoopGoesRoundBothForearmsOnNoiseSeedsThatBrokeIt) {
-  for (const std::uint64_t seed : {6, 10, 13}) {
-    const LoopRun r = reconstruct(synth::ScenarioId::BothArms, seed);
-    EXPECT_GE(r.stats.holes_filled, 1) << "seed " << seed;
-    EXPECT_GE(r.hidden_completeness, 0.80) << "seed " << seed << ": hidden-surface completeness";
-    EXPECT_TRUE(r.valid) << "seed " << seed;
-  }
+  for (const std::uint64_t seed : {6, 10, 13}) expect_filled(synth::ScenarioId::BothArms, seed, 0.80);
 }
 
 // A turned body (side-step): the arm's upper edge is the longest chain, so
@@ -82,12 +59,7 @@ TEST(HoleLoops, OneLoopGoesRoundBothForearmsOnNoiseSeedsThatBrokeIt) {
 // (seeds 6, 8, 9: 31, 35, 28 % complete with the depth-weighted linking
 // alone). A dropped loop now gives its chains back.
 TEST(HoleLoops, ALoopDroppedAsANotchGivesItsChainsBackOnATurnedBody) {
-  for (const std::uint64_t seed : {6, 8, 9}) {
-    const LoopRun r = reconstruct(synth::ScenarioId::SideStep, seed);
-    EXPECT_GE(r.stats.holes_filled, 1) << "seed " << seed;
-    EXPECT_GE(r.hidden_completeness, 0.85) << "seed " << seed << ": hidden-surface completeness";
-    EXPECT_TRUE(r.valid) << "seed " << seed;
-  }
+  for (const std::uint64_t seed : {6, 8, 9}) expect_filled(synth::ScenarioId::SideStep, seed, 0.85);
 }
 
 }  // namespace

@@ -35,29 +35,16 @@ std::string case_name(const Case& c) {
   return s;
 }
 
-struct GeometryRun {
-  ReconstructStats stats;
-  QualityReport report;
-};
+using test::GeometryRun;
 
 GeometryRun reconstruct_and_evaluate(const Case& c, std::uint64_t seed = 1) {
   synth::SynthParams params;
   params.scenario = c.scenario;
   params.booth = c.booth;
   params.seed = seed;
-  // The capture frame of the default 30-frame sequence (its pose depends on
-  // the length of the motion).
-  auto out = synth::render_sequence(params);
-  EXPECT_TRUE(out) << out.error().message;
-  if (!out) return {};
-  Reconstructor reconstructor{Limits{}};
-  const ColorView colors[1] = {out->frames.back().color.view()};
-  auto model = reconstructor.run(test::capture_frame_only(*out, colors, c.use_background));
-  EXPECT_TRUE(model) << model.error().message;
-  if (!model) return {};
-  auto report = evaluate_mesh(*model->mesh, synth::ground_truth(*out));
-  EXPECT_TRUE(report) << report.error().message;
-  return {*model->stats, report ? *report : QualityReport{}};
+  GeometryRun run = test::reconstruct_capture_frame(params, c.use_background);
+  EXPECT_TRUE(run.ok) << run.error;
+  return run;
 }
 
 class GeometryQuality : public ::testing::TestWithParam<Case> {};

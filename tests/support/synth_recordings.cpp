@@ -23,15 +23,36 @@ core::CaptureView Recording::capture() const {
   return v;
 }
 
-core::CaptureView capture_frame_only(const synth::SynthOutput& out, std::span<const core::ColorView> color,
-                                     bool use_background) {
-  core::CaptureView v;
-  v.depth_intrinsics = v.color_intrinsics = out.intrinsics;
-  v.registration.registered = true;
-  if (!out.frames.empty()) v.depth_mm = out.frames.back().depth_mm.view();
-  if (use_background) v.background_mm = out.background_mm.view();
-  v.colors = color;
-  return v;
+GeometryRun reconstruct_capture_frame(const synth::SynthParams& params, bool use_background) {
+  GeometryRun run;
+  auto out = synth::render_sequence(params);
+  if (!out) {
+    run.error = "synth: " + out.error().message;
+    return run;
+  }
+  core::CaptureView capture;
+  capture.depth_intrinsics = capture.color_intrinsics = out->intrinsics;
+  capture.registration.registered = true;
+  const synth::SynthFrame& frame = out->frames.back();
+  capture.depth_mm = frame.depth_mm.view();
+  if (use_background) capture.background_mm = out->background_mm.view();
+  const core::ColorView colors[1] = {frame.color.view()};
+  capture.colors = colors;
+  core::Reconstructor reconstructor{core::Limits{}};
+  auto model = reconstructor.run(capture);
+  if (!model) {
+    run.error = "reconstruct: " + model.error().message;
+    return run;
+  }
+  run.stats = *model->stats;
+  auto report = core::evaluate_mesh(*model->mesh, synth::ground_truth(*out));
+  if (!report) {
+    run.error = "evaluate: " + report.error().message;
+    return run;
+  }
+  run.report = *report;
+  run.ok = true;
+  return run;
 }
 
 core::TextureTruth Recording::truth() const {

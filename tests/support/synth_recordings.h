@@ -6,10 +6,10 @@
 
 #include <array>
 #include <cstdint>
-#include <span>
 #include <string>
 #include <vector>
 
+#include "core/metrics.h"
 #include "core/reconstructor.h"
 #include "core/texture_metrics.h"
 #include "tools/synth/synth.h"
@@ -42,11 +42,19 @@ struct Recording {
   core::TextureTruth truth() const;
 };
 
-// The last frame of `out` alone as the pipeline's input (the geometry
-// cases): its depth, `color` (the views of out.frames.back().color, kept by
-// the caller), registered, and the empty-booth background when asked for.
-core::CaptureView capture_frame_only(const synth::SynthOutput& out, std::span<const core::ColorView> color,
-                                     bool use_background);
+// A geometry case: `params` rendered (the capture frame is the last of the
+// sequence: its pose depends on the length of the motion), that frame alone
+// reconstructed (registered; with the empty-booth background when
+// `use_background`) with the default Limits, and measured against synth's
+// ground truth. `ok` false and `error` say which step failed (the callers
+// assert on it: this file is linked into the benchmarks too, without gtest).
+struct GeometryRun {
+  bool ok = false;
+  std::string error;
+  core::ReconstructStats stats;
+  core::QualityReport report;
+};
+GeometryRun reconstruct_capture_frame(const synth::SynthParams& params, bool use_background);
 
 // Rendered on first use (30 frames, 640x480, default noise, seed 1), then
 // cached for the life of the process. Aborts the test (ADD_FAILURE) and
