@@ -143,6 +143,42 @@ TEST(Synth, NoOcclusionScenarioHasNoOccluderAndHiddenEqualsVisible) {
   EXPECT_TRUE(same_bytes(out.truth.hidden_depth_mm, out.truth.visible_depth_mm));
 }
 
+// A camera pixel integrates light over its area: where a stripe edge of the
+// shirt's check crosses a pixel, the pixel is a blend of the two colours. The
+// shading scales every channel alike, so a pixel of one pure albedo has its
+// green-to-red ratio; a point-sampled render has nothing else (aliased edges,
+// which no resampling at sub-pixel positions can match).
+TEST(Synth, ShirtStripeEdgesBlendOverThePixelArea) {
+  SynthParams p = small(ScenarioId::NoOcclusion);
+  p.width = 640;
+  p.height = 480;
+  p.frames = 1;
+  const SynthOutput out = render_ok(p);
+  const core::ColorImage& color = out.frames.back().color;
+  const core::GreyImage& labels = out.truth.labels;
+  // Green / red of the three albedos of the check (tools/synth/shading.cpp).
+  const double pure[3] = {0.92 / 0.95, 0.35 / 0.85, 0.08 / 0.60};
+  int torso = 0, blended = 0, outside = 0;
+  for (int y = 2; y < labels.height() - 2; ++y)
+    for (int x = 2; x < labels.width() - 2; ++x) {
+      bool inner = true;
+      for (int dy = -2; dy <= 2 && inner; ++dy)
+        for (int dx = -2; dx <= 2 && inner; ++dx) inner = labels.at(x + dx, y + dy) == static_cast<std::uint8_t>(Part::Torso);
+      if (!inner) continue;
+      const core::Bgr8 c = color.at(x, y);
+      if (c.r < 40) continue;  // too dark for an exact ratio
+      ++torso;
+      const double ratio = static_cast<double>(c.g) / c.r;
+      double nearest = 1;
+      for (double q : pure) nearest = std::min(nearest, std::fabs(ratio - q));
+      blended += nearest > 0.05;
+      outside += ratio < pure[2] - 0.02 || ratio > pure[0] + 0.02;
+    }
+  ASSERT_GT(torso, 2000);
+  EXPECT_GT(blended, torso / 10) << blended << " of " << torso << " torso pixels are blends of two check colours";
+  EXPECT_EQ(outside, 0) << "a blend of the check's colours lies between them";
+}
+
 TEST(Synth, HandsOnHipsShowsBackgroundThroughTheElbowGaps) {
   const SynthOutput out = render_ok(small(ScenarioId::HandsOnHips));
   const core::GreyImage& labels = out.truth.labels;

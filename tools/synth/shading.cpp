@@ -82,26 +82,57 @@ core::Bgr8 to_bgr(Rgb c) {
 
 }  // namespace
 
-core::Bgr8 shade(const Scene& scene, const Hit& hit, Vec3 ray, double exposure) {
+namespace {
+
+// The albedo at point p (camera frame, metres) of what `hit` struck, and the
+// surface normal there.
+Rgb albedo_at(const Scene& scene, const Hit& hit, Vec3 p) {
+  if (hit.id == kHitWall) {
+    const bool line = wrap(p.x, 0.5) < 0.01 || wrap(p.y, 0.5) < 0.01;
+    return line ? kWallLine : kWall;
+  }
+  if (hit.id == kHitFloor) return wrap(p.x, 0.15) < 0.006 ? kFloorLine : kFloor;
+  const Primitive& prim = scene.primitives[hit.id];
+  return albedo(prim.part, prim.tex_axes.transposed() * (p - prim.tex_origin));
+}
+
+Vec3 normal_at(const Scene& scene, const Hit& hit, Vec3 p) {
+  if (hit.id == kHitWall) return {0, 0, -1};
+  if (hit.id == kHitFloor) return {0, -1, 0};
+  return surface_normal(scene.primitives[hit.id], p);
+}
+
+}  // namespace
+
+core::Bgr8 shade(const Scene& scene, const core::Intrinsics& k, const Hit& hit, int u, int v, double exposure) {
   // Light from the upper left of the camera, in front of the person.
   static const Vec3 to_light = normalized({-0.4, -0.6, -1.0});
   constexpr double kAmbient = 0.35, kDiffuse = 0.65;
   if (hit.id == kHitNone) return to_bgr(scale(kBackdrop, exposure));
-  const Vec3 p = static_cast<double>(hit.z_m) * ray;
-  Rgb base;
-  Vec3 n;
-  if (hit.id == kHitWall) {
-    const bool line = wrap(p.x, 0.5) < 0.01 || wrap(p.y, 0.5) < 0.01;
-    base = line ? kWallLine : kWall;
-    n = {0, 0, -1};
-  } else if (hit.id == kHitFloor) {
-    base = wrap(p.x, 0.15) < 0.006 ? kFloorLine : kFloor;
-    n = {0, -1, 0};
-  } else {
-    const Primitive& prim = scene.primitives[hit.id];
-    base = albedo(prim.part, prim.tex_axes.transposed() * (p - prim.tex_origin));
-    n = surface_normal(prim, p);
-  }
+  const Vec3 p = static_cast<double>(hit.z_m) * pixel_ray(k, u, v);
+  const Vec3 n = normal_at(scene, hit, p);
+  // The pixel's footprint: kSubsamples x kSubsamples rays across the pixel
+  // meet the surface's tangent plane at p (rays are (x, y, 1), so the ray
+  // parameter is the depth). A footprint point farther from p than
+  // kMaxFootprintPx pixels' width (a grazing view) is taken at p.
+  constexpr int kSubsamples = 4;
+  constexpr double kMaxFootprintPx = 3;
+  const double max_step_m = kMaxFootprintPx * p.z / k.fx;
+  const double pn = dot(p, n);
+  Rgb base{0, 0, 0};
+  for (int j = 0; j < kSubsamples; ++j)
+    for (int i = 0; i < kSubsamples; ++i) {
+      const Vec3 r = pixel_ray(k, u + (i + 0.5) / kSubsamples - 0.5, v + (j + 0.5) / kSubsamples - 0.5);
+      const double rn = dot(r, n);
+      Vec3 q = p;
+      if (std::fabs(rn) > 1e-9) {
+        const Vec3 on_plane = (pn / rn) * r;
+        if (norm(on_plane - p) <= max_step_m) q = on_plane;
+      }
+      const Rgb a = albedo_at(scene, hit, q);
+      base = {base.r + a.r, base.g + a.g, base.b + a.b};
+    }
+  base = scale(base, 1.0 / (kSubsamples * kSubsamples));
   const double light = kAmbient + kDiffuse * std::max(0.0, dot(n, to_light));
   return to_bgr(scale(base, light * exposure));
 }
@@ -112,7 +143,7 @@ void shade_image(const Scene& scene, const core::Intrinsics& k, const HitBuffer&
     if (!out.reshape(k.width, k.height)) out.allocate(k.width, k.height);
   }
   for (int v = 0; v < k.height; ++v)
-    for (int u = 0; u < k.width; ++u) out.at(u, v) = shade(scene, hits.at(u, v), pixel_ray(k, u, v), exposure);
+    for (int u = 0; u < k.width; ++u) out.at(u, v) = shade(scene, k, hits.at(u, v), u, v, exposure);
 }
 
 }  // namespace boothscan::synth

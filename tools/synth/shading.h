@@ -14,11 +14,14 @@
 
 namespace boothscan::synth {
 
-// Colour of one pixel's nearest hit along `ray` (pixel_ray), times `exposure`
-// (1 = nominal), saturated to 8 bits. kHitNone gives the dark backdrop of an
-// open booth.
-core::Bgr8 shade(const Scene& scene, const Hit& hit, Vec3 ray, double exposure);
-
+// Colour of pixel (u, v)'s nearest hit (`hit`, cast along pixel_ray(k, u, v)),
+// times `exposure` (1 = nominal), saturated to 8 bits. kHitNone gives the dark
+// backdrop of an open booth. The albedo is averaged over the pixel's footprint
+// on the surface (4x4 rays meeting the tangent plane at the hit), as a camera
+// pixel integrates light over its area: point samples alias the shirt's 2.5-cm
+// stripes (under 4 px wide at the booth's distance), and then no resampling of
+// a frame at sub-pixel positions could match them.
+core::Bgr8 shade(const Scene& scene, const core::Intrinsics& k, const Hit& hit, int u, int v, double exposure);
 // Shades a whole hit buffer into `out` (resized to fit).
 void shade_image(const Scene& scene, const core::Intrinsics& k, const HitBuffer& hits, double exposure,
                  core::ColorImage& out);
