@@ -707,7 +707,7 @@ bool Tracker::on_body(DepthView depth, float u, float v, int hole) const noexcep
   return n >= 5;
 }
 
-bool Tracker::point_seen(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth,
+bool Tracker::point_seen(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth, ColorView color,
                          const TrackParams& params) const noexcept {
   float mu, mv, du, dv;
   a.apply(cu, cv_, static_cast<float>(z_m), mu, mv);
@@ -717,19 +717,39 @@ bool Tracker::point_seen(float cu, float cv_, double z_m, const SwayMap& a, Dept
   // Every measured pixel around it must agree: an occluder's edge next to
   // the projection would put its colour into the texels.
   int agree = 0;
+  std::uint16_t nearest_mm = 0xffff;
   for (int yy = py - 1; yy <= py + 1; ++yy)
     for (int xx = px - 1; xx <= px + 1; ++xx) {
       if (xx < 0 || yy < 0 || xx >= depth.width || yy >= depth.height) continue;
       const std::uint16_t d = depth.at(xx, yy);
       if (d == 0) continue;
       if (d < z_mm - near_mm || d > z_mm + far_mm) return false;
+      nearest_mm = std::min(nearest_mm, d);
       ++agree;
     }
-  return agree > 0;
+  if (agree == 0) return false;
+  // Depth cannot tell a part lying just in front of the body (a forearm
+  // 2 cm off the belly at the elbow) from a body that bulges in front of
+  // the smoother filled patch. Where something is that much nearer, a frame
+  // still showing the capture frame's colour there (the occluder's) still
+  // shows the occluder. Where the body really has the occluder's colour,
+  // the colour taken instead is that same colour.
+  if (static_cast<double>(nearest_mm) < z_mm - params.same_colour_near_m * 1000.0 && !color.empty() &&
+      !capture_color_.empty()) {
+    const int sx = static_cast<int>(std::lround(cu)), sy = static_cast<int>(std::lround(cv_));
+    const int fx = static_cast<int>(std::lround(mu)), fy = static_cast<int>(std::lround(mv));
+    if (sx >= 0 && sy >= 0 && sx < capture_color_.width && sy < capture_color_.height && fx >= 0 && fy >= 0 &&
+        fx < color.width && fy < color.height) {
+      const Bgr8 o = capture_color_.at(sx, sy), f = color.at(fx, fy);
+      const int l1 = std::abs(o.b - f.b) + std::abs(o.g - f.g) + std::abs(o.r - f.r);
+      if (l1 <= params.same_colour_l1) return false;
+    }
+  }
+  return true;
 }
 
 bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
-                        const TrackParams& params) const noexcept {
+                        ColorView color, const TrackParams& params) const noexcept {
   const SwayMap& a = motion(hole, frame);
   OpenMesh::Vec3d pts[4];
   int n = 0;
@@ -743,12 +763,25 @@ bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int fra
   pts[3] = c / 3.0;
   for (const auto& x : pts) {
     float cu, cv_;
-    if (!camera_.to_color(x, cu, cv_) || !point_seen(cu, cv_, x[2], a, depth, params)) return false;
+    if (!camera_.to_color(x, cu, cv_) || !point_seen(cu, cv_, x[2], a, depth, color, params)) return false;
   }
   return true;
 }
 
-int Tracker::update_region(int hole, int frame, DepthView depth, const TrackParams& params) {
+float Tracker::depth_behind(float cu, float cv_, float z_m, const SwayMap& a, DepthView depth,
+                            const TrackParams& params) const noexcept {
+  float mu, mv, du, dv;
+  a.apply(cu, cv_, z_m, mu, mv);
+  camera_.color_to_depth(mu, mv, z_m, du, dv);
+  const int px = static_cast<int>(std::lround(du)), py = static_cast<int>(std::lround(dv));
+  if (px < 0 || py < 0 || px >= depth.width || py >= depth.height) return 0;
+  const float d_m = static_cast<float>(depth.at(px, py)) / 1000.f;
+  if (!(d_m > z_m + static_cast<float>(params.visible_far_m)) || d_m > z_m + static_cast<float>(params.body_band_far_m))
+    return 0;
+  return d_m;
+}
+
+int Tracker::update_region(int hole, int frame, DepthView depth, ColorView color, const TrackParams& params) {
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   const cv::Rect r = region_roi_[k];
   const SwayMap& a = motion(hole, frame);
@@ -756,13 +789,25 @@ int Tracker::update_region(int hole, int frame, DepthView depth, const TrackPara
   for (int y = r.y; y < r.y + r.height; ++y) {
     const std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y);
     std::int16_t* src = src_map_buf_.ptr<std::int16_t>(y);
-    const float* z = zhid_buf_.ptr<float>(y);
+    float* z = zhid_buf_.ptr<float>(y);
+    const std::uint8_t* faces = hole_map_buf_.ptr<std::uint8_t>(y);
     for (int x = r.x; x < r.x + r.width; ++x) {
       if (reg[x] != hole || src[x] != kUnseen) continue;
-      if (point_seen(static_cast<float>(x), static_cast<float>(y), z[x], a, depth, params))
-        src[x] = static_cast<std::int16_t>(frame);
-      else
-        ++left;
+      const float fx = static_cast<float>(x), fy = static_cast<float>(y);
+      bool seen = point_seen(fx, fy, z[x], a, depth, color, params);
+      if (!seen && faces[x] != hole) {
+        // No filled face here: z[x] is the depth of the visible body around
+        // the part, a guess. Behind a hand the surface may be farther (the
+        // other arm of a turned body, 15-20 cm behind the chest); a frame
+        // that shows a surface there, still on the person, says where it is.
+        const float z_seen = depth_behind(fx, fy, z[x], a, depth, params);
+        if (z_seen > 0 && point_seen(fx, fy, z_seen, a, depth, color, params)) {
+          seen = true;
+          z[x] = z_seen;
+        }
+      }
+      if (seen) src[x] = static_cast<std::int16_t>(frame);
+      else ++left;
     }
   }
   return left;
@@ -1087,14 +1132,14 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
           if (mesh.data(fh).hole != hole) continue;
           std::int16_t& ff = face_frame_[static_cast<std::size_t>(fh.idx())];
           if (ff != kUnseen) continue;
-          if (face_seen(mesh, fh, hole, k, depth, params)) ff = static_cast<std::int16_t>(k);
+          if (face_seen(mesh, fh, hole, k, depth, color, params)) ff = static_cast<std::int16_t>(k);
           else left = true;
         }
         // Region pixels no frame from k on has seen: those frame k hides
         // (plus, for good, those over no body at all). Done when every face
         // and pixel is seen, or the count has not moved for a few frames
         // (older frames show nothing new).
-        const int region_left = update_region(hole, k, depth, params);
+        const int region_left = update_region(hole, k, depth, color, params);
         left_at_[h * max_frames_ + static_cast<std::size_t>(k)] = region_left;
         // Stable only once the occluder has moved off some of the region: at
         // the end of a motion the arm rests for a few frames, and stopping

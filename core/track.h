@@ -143,6 +143,14 @@ struct TrackParams {
   // body (belly and chest bulge toward the camera under an arm).
   double visible_near_m = 0.04;
   double visible_far_m = 0.08;
+  // Where frame k's depth there is nearer than the face by more than
+  // same_colour_near_m (but within visible_near_m), frame k must also show
+  // a colour other than the capture frame's (the occluder's) at that pixel:
+  // an L1 difference (sum of three 8-bit channels) above same_colour_l1.
+  // 12 per channel: about four times the difference two frames' colour
+  // noise alone gives.
+  double same_colour_near_m = 0.01;
+  int same_colour_l1 = 36;
   // The occluding part in the capture frame: capture depth nearer than the
   // hidden surface by part_margin_m, connected to the part's curtain vertices
   // or to the hole, within part_search_px of the hole.
@@ -250,11 +258,17 @@ class Tracker {
   bool build_pyramid(const ColorView& color, int slot, bool frame_features, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
-  bool point_seen(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth,
+  bool point_seen(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth, ColorView color,
                   const TrackParams& params) const noexcept;
-  int update_region(int hole, int frame, DepthView depth, const TrackParams& params);
+  // Where capture-frame pixel (cu, cv_) of a hidden region without a filled
+  // face, taken at z_m, meets frame `depth` (mapped by a): that depth
+  // (metres) when it is farther than z_m by visible_far_m up to
+  // body_band_far_m, else 0.
+  float depth_behind(float cu, float cv_, float z_m, const SwayMap& a, DepthView depth,
+                     const TrackParams& params) const noexcept;
+  int update_region(int hole, int frame, DepthView depth, ColorView color, const TrackParams& params);
   int part_overlap(int hole, int frame, DepthView depth, const TrackParams& params);
-  bool face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
+  bool face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth, ColorView color,
                  const TrackParams& params) const noexcept;
   float footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept;
   float surrounding_depth(const cv::Mat& part_mask, const cv::Rect& roi, int x, int y, std::size_t k) const noexcept;

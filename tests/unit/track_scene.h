@@ -2,6 +2,7 @@
 // track and texture unit tests (defined in track_test.cpp).
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "core/frame.h"
@@ -24,6 +25,17 @@ struct MovingBar {
   FrameSequence frames() const;
 };
 
-MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px);
+// Variations of the scene (the defaults give the plain moving bar).
+struct SceneLook {
+  std::uint16_t bar_depth_mm = 1800;
+  bool plain_bar = false;  // one colour instead of a checker
+  // Body columns [recess_x0, recess_x1) (capture-frame coordinates), rows of
+  // the bar: the body lies recess_mm deep there in every frame, and the mesh
+  // has no hidden face there (the surface behind the part only).
+  int recess_x0 = 0, recess_x1 = 0;
+  std::uint16_t recess_mm = 2000;
+};
+
+MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px, const SceneLook& look = {});
 
 }  // namespace boothscan::core::test_scene

@@ -17,7 +17,7 @@ namespace test_scene {
 // whole scene drifts sway_px per frame (the body's sway). The last frame is
 // the capture frame. Mesh: the capture frame's body (hole 0) and bar
 // (occluder 1), plus the body behind the bar as hole 1.
-MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px) {
+MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px, const SceneLook& look) {
   MovingBar s;
   s.intrinsics = Intrinsics{150, 150, (kW - 1) / 2.0, (kH - 1) / 2.0, kW, kH};
   s.colors.resize(static_cast<std::size_t>(frames));
@@ -37,11 +37,12 @@ MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px) {
           const bool odd = ((bx / 6) + (y / 6)) % 2;
           c = odd ? Bgr8{40, 160, 220} : Bgr8{200, 90, 30};
           d = 2000;
+          if (bx >= look.recess_x0 && bx < look.recess_x1 && y >= kBarY0 && y < kBarY0 + kBarH) d = look.recess_mm;
         }
         if (x >= bx0 && x < bx0 + kBarW && y >= kBarY0 && y < kBarY0 + kBarH) {
-          const bool odd = (((x - bx0) / 4) + ((y - kBarY0) / 4)) % 2;
+          const bool odd = !look.plain_bar && (((x - bx0) / 4) + ((y - kBarY0) / 4)) % 2;
           c = odd ? Bgr8{120, 200, 250} : Bgr8{60, 110, 160};
-          d = 1800;
+          d = look.bar_depth_mm;
         }
         s.colors[static_cast<std::size_t>(k)].at(x, y) = c;
         s.depths[static_cast<std::size_t>(k)].at(x, y) = d;
@@ -64,9 +65,9 @@ MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px) {
       const std::uint16_t d = cap.at(u, v);
       if (d == 0) continue;
       vis[static_cast<std::size_t>(v * kW + u)] = lift(u, v, d / 1000.0);
-      if (d == 1800) {
+      if (d == look.bar_depth_mm) {
         s.mesh.data(vis[static_cast<std::size_t>(v * kW + u)]).occluder = 1;
-        if (u >= kBodyX0) {
+        if (u >= kBodyX0 && !(u >= look.recess_x0 && u < look.recess_x1)) {
           hid[static_cast<std::size_t>(v * kW + u)] = lift(u, v, 2.0);
           s.mesh.data(hid[static_cast<std::size_t>(v * kW + u)]).kind = VertexKind::Filled;
         }
@@ -152,6 +153,63 @@ TEST(Track, VisibilityGivesEveryHiddenFaceAFrameWhereTheBarIsElsewhere) {
       EXPECT_FALSE(bar_covers(k, x, 0, 6, 12)) << "face at column " << x << " given frame " << k << " where the bar covers it";
     }
   }
+}
+
+// A bar only 2 cm in front of the body passes the depth test (visible_near_m
+// is 4 cm: a belly bulges that far in front of a filled patch); where a frame
+// still shows the capture frame's colour there, it still shows the bar.
+TEST(Track, VisibilityTakesNoFrameThatStillShowsAPlainBarJustInFrontOfTheBody) {
+  test_scene::SceneLook look;
+  look.bar_depth_mm = 1980;
+  look.plain_bar = true;
+  const auto s = make_moving_bar(12, 0, 6, look);
+  Tracker tracker(scene_limits());
+  TrackParams p;
+  p.rule = SourceRule::Visibility;
+  auto stats = tracker.run(s.mesh, s.frames(), p);
+  ASSERT_TRUE(stats) << stats.error().message;
+  int recovered = 0;
+  for (auto fh : s.mesh.faces()) {
+    if (s.mesh.data(fh).hole == 0) continue;
+    const int k = tracker.face_frame()[static_cast<std::size_t>(fh.idx())];
+    if (k < 0) continue;
+    ++recovered;
+    for (auto vh : s.mesh.fv_range(fh)) {
+      const int x = static_cast<int>(s.mesh.data(vh).pixel[0]);
+      EXPECT_FALSE(bar_covers(k, x, 0, 6, 12)) << "face at column " << x << " given frame " << k << " where the bar covers it";
+    }
+  }
+  EXPECT_GT(recovered, hidden_faces(s.mesh) / 2);
+}
+
+// Behind the bar, where the mesh has no hidden face, the surface is taken at
+// the depth of the visible body around the bar (2.0 m); here it lies 15 cm
+// deeper, and the earlier frames that show it there are used all the same.
+TEST(Track, RegionBehindThePartWithoutFacesIsSeenWhereItLiesDeeper) {
+  test_scene::SceneLook look;
+  look.recess_x0 = 72;
+  look.recess_x1 = 80;
+  look.recess_mm = 2150;
+  const auto s = make_moving_bar(12, 0, 6, look);
+  ASSERT_LE(s.bar_x0, look.recess_x0);
+  ASSERT_GE(s.bar_x0 + test_scene::kBarW, look.recess_x1);
+  Tracker tracker(scene_limits());
+  TrackParams p;
+  p.rule = SourceRule::Visibility;
+  auto stats = tracker.run(s.mesh, s.frames(), p);
+  ASSERT_TRUE(stats) << stats.error().message;
+  const int capture = static_cast<int>(s.color_views.size()) - 1;
+  int pixels = 0, earlier = 0;
+  for (int y = test_scene::kBarY0 + 3; y < test_scene::kBarY0 + test_scene::kBarH - 3; ++y)
+    for (int x = look.recess_x0 + 1; x < look.recess_x1 - 1; ++x) {
+      ++pixels;
+      int frame = -1;
+      float fx = 0, fy = 0;
+      if (!tracker.recovered_pixel(x, y, frame, fx, fy) || frame == capture) continue;
+      ++earlier;
+      EXPECT_FALSE(bar_covers(frame, x, 0, 6, 12)) << "pixel " << x << "," << y << " given frame " << frame;
+    }
+  EXPECT_EQ(earlier, pixels) << "pixels of the deeper surface taken from an earlier frame";
 }
 
 TEST(Track, ScoutFindsTheOnsetWithinAFrame) {
