@@ -138,10 +138,14 @@ Result<TextureStats> Texturer::run(const Mesh& mesh, const FrameSequence& frames
     const int m = k >= 0 && static_cast<std::size_t>(k) < frame_material_.size() ? frame_material_[static_cast<std::size_t>(k)] : -1;
     if (m > 0) {
       const SwayMap& a = track.motion(hole, k);
+      const DepthView depth = static_cast<std::size_t>(k) < frames.depths.size() ? frames.depths[static_cast<std::size_t>(k)]
+                                                                              : DepthView{};
       face_material_[fi] = static_cast<std::uint8_t>(m);
       for (int j = 0; j < 3; ++j) {
         float x, y;
-        a.apply(p[j][0], p[j][1], z_m[j], x, y);
+        // At the depth the source frame measures there, as the tracker's
+        // region pixels (Tracker::observed_depth).
+        a.apply(p[j][0], p[j][1], track.observed_depth(hole, k, depth, p[j][0], p[j][1], z_m[j]), x, y);
         uv.uv[static_cast<std::size_t>(j)] = uv_of(x, y, w, h);
       }
       ++stats.recovered_faces;

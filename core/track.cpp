@@ -707,27 +707,35 @@ bool Tracker::on_body(DepthView depth, float u, float v, int hole) const noexcep
   return n >= 5;
 }
 
-bool Tracker::point_seen(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth, ColorView color,
-                         const TrackParams& params) const noexcept {
-  float mu, mv, du, dv;
+int Tracker::depth_window(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth, double near_m,
+                          double far_m, std::uint16_t (&out_mm)[9], float& mu, float& mv) const noexcept {
+  float du, dv;
   a.apply(cu, cv_, static_cast<float>(z_m), mu, mv);
   camera_.color_to_depth(mu, mv, z_m, du, dv);
   const int px = static_cast<int>(std::lround(du)), py = static_cast<int>(std::lround(dv));
-  const double z_mm = z_m * 1000.0, near_mm = params.visible_near_m * 1000.0, far_mm = params.visible_far_m * 1000.0;
-  // Every measured pixel around it must agree: an occluder's edge next to
-  // the projection would put its colour into the texels.
-  int agree = 0;
-  std::uint16_t nearest_mm = 0xffff;
+  const double z_mm = z_m * 1000.0, near_mm = near_m * 1000.0, far_mm = far_m * 1000.0;
+  int n = 0;
   for (int yy = py - 1; yy <= py + 1; ++yy)
     for (int xx = px - 1; xx <= px + 1; ++xx) {
       if (xx < 0 || yy < 0 || xx >= depth.width || yy >= depth.height) continue;
       const std::uint16_t d = depth.at(xx, yy);
       if (d == 0) continue;
-      if (d < z_mm - near_mm || d > z_mm + far_mm) return false;
-      nearest_mm = std::min(nearest_mm, d);
-      ++agree;
+      if (d < z_mm - near_mm || d > z_mm + far_mm) return -1;
+      out_mm[n++] = d;
     }
-  if (agree == 0) return false;
+  return n;
+}
+
+bool Tracker::point_seen(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth, ColorView color,
+                         const TrackParams& params, float* seen_z_m) const noexcept {
+  // Every measured pixel around it must agree: an occluder's edge next to
+  // the projection would put its colour into the texels.
+  std::uint16_t d_mm[9];
+  float mu, mv;
+  const int agree = depth_window(cu, cv_, z_m, a, depth, params.visible_near_m, params.visible_far_m, d_mm, mu, mv);
+  const double z_mm = z_m * 1000.0;
+  if (agree <= 0) return false;
+  const std::uint16_t nearest_mm = *std::min_element(d_mm, d_mm + agree);
   // Depth cannot tell a part lying just in front of the body (a forearm
   // 2 cm off the belly at the elbow) from a body that bulges in front of
   // the smoother filled patch. Where something is that much nearer, a frame
@@ -745,7 +753,21 @@ bool Tracker::point_seen(float cu, float cv_, double z_m, const SwayMap& a, Dept
       if (l1 <= params.same_colour_l1) return false;
     }
   }
+  if (seen_z_m) {
+    std::nth_element(d_mm, d_mm + agree / 2, d_mm + agree);
+    *seen_z_m = static_cast<float>(d_mm[agree / 2]) / 1000.f;
+  }
   return true;
+}
+
+float Tracker::observed_depth(int hole, int frame, DepthView depth, float cu, float cv_, float z_m) const noexcept {
+  if (depth.empty() || hole < 1 || static_cast<std::size_t>(hole) > n_holes_) return z_m;
+  std::uint16_t d_mm[9];
+  float mu, mv;
+  const int n = depth_window(cu, cv_, z_m, motion(hole, frame), depth, visible_near_m_, visible_far_m_, d_mm, mu, mv);
+  if (n <= 0) return z_m;
+  std::nth_element(d_mm, d_mm + n / 2, d_mm + n);
+  return static_cast<float>(d_mm[n / 2]) / 1000.f;
 }
 
 bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,
@@ -794,20 +816,25 @@ int Tracker::update_region(int hole, int frame, DepthView depth, ColorView color
     for (int x = r.x; x < r.x + r.width; ++x) {
       if (reg[x] != hole || src[x] != kUnseen) continue;
       const float fx = static_cast<float>(x), fy = static_cast<float>(y);
-      bool seen = point_seen(fx, fy, z[x], a, depth, color, params);
+      float z_seen = 0;
+      bool seen = point_seen(fx, fy, z[x], a, depth, color, params, &z_seen);
       if (!seen && faces[x] != hole) {
         // No filled face here: z[x] is the depth of the visible body around
         // the part, a guess. Behind a hand the surface may be farther (the
         // other arm of a turned body, 15-20 cm behind the chest); a frame
         // that shows a surface there, still on the person, says where it is.
-        const float z_seen = depth_behind(fx, fy, z[x], a, depth, params);
-        if (z_seen > 0 && point_seen(fx, fy, z_seen, a, depth, color, params)) {
-          seen = true;
-          z[x] = z_seen;
-        }
+        const float z_behind = depth_behind(fx, fy, z[x], a, depth, params);
+        seen = z_behind > 0 && point_seen(fx, fy, z_behind, a, depth, color, params, &z_seen);
       }
-      if (seen) src[x] = static_cast<std::int16_t>(frame);
-      else ++left;
+      if (seen) {
+        // The frame's own depth of the surface: the sway map's parallax term
+        // needs it, and a filled patch lies 3-5 cm in front of the body where
+        // it curves away at the hole's ends (0.4-0.5 px off at 13 px/m).
+        src[x] = static_cast<std::int16_t>(frame);
+        z[x] = z_seen;
+      } else {
+        ++left;
+      }
     }
   }
   return left;
@@ -918,6 +945,8 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   n_faces_ = mesh.n_faces();
   n_vertices_ = mesh.n_vertices();
   camera_ = CameraModel(frames);
+  visible_near_m_ = params.visible_near_m;
+  visible_far_m_ = params.visible_far_m;
   band_near_ = static_cast<float>(params.body_band_near_m);
   band_far_ = static_cast<float>(params.body_band_far_m);
 

@@ -246,6 +246,13 @@ class Tracker {
   // What core/texture_metrics measures at ground-truth hidden pixels, so the
   // figure does not depend on how much of the hole the geometry filled.
   bool recovered_pixel(int x, int y, int& frame, float& fx, float& fy) const noexcept;
+  // The depth (metres) that frame `frame`'s `depth` measures where capture-
+  // frame colour pixel (cu, cv_) of hole `hole`, at z_m, lies in that frame
+  // (through motion()): the median of the 3x3 measured depths there when all
+  // lie within the last run's visibility band around z_m (TrackParams::
+  // visible_near_m, visible_far_m), else z_m. The sway map's parallax term
+  // needs the surface's depth; a filled patch can lie centimetres off it.
+  float observed_depth(int hole, int frame, DepthView depth, float cu, float cv_, float z_m) const noexcept;
   // Colour-frame projection of every vertex (capture geometry), by idx().
   std::span<const OpenMesh::Vec2f> vertex_color_px() const noexcept { return {vpx_.data(), n_vertices_}; }
 
@@ -258,8 +265,16 @@ class Tracker {
   bool build_pyramid(const ColorView& color, int slot, bool frame_features, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
+  // The measured depths (mm, into out_mm) of the 3x3 depth pixels around
+  // where capture-frame colour pixel (cu, cv_) at z_m (metres) lies in a frame
+  // mapped by `a` ((mu, mv): that frame's colour pixel); their count, or -1
+  // when one of them is nearer than z_m - near_m or farther than z_m + far_m.
+  int depth_window(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth, double near_m, double far_m,
+                   std::uint16_t (&out_mm)[9], float& mu, float& mv) const noexcept;
+  // The visibility test (TrackParams::visible_*, same_colour_*); when it
+  // passes and seen_z_m is given, the median measured depth there (metres).
   bool point_seen(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth, ColorView color,
-                  const TrackParams& params) const noexcept;
+                  const TrackParams& params, float* seen_z_m = nullptr) const noexcept;
   // Where capture-frame pixel (cu, cv_) of a hidden region without a filled
   // face, taken at z_m, meets frame `depth` (mapped by a): that depth
   // (metres) when it is farther than z_m by visible_far_m up to
@@ -281,6 +296,7 @@ class Tracker {
   CameraModel camera_;
   int width_ = 0, height_ = 0;  // colour frame size of this run
   float band_near_ = 0.5f, band_far_ = 0.3f;
+  double visible_near_m_ = 0.04, visible_far_m_ = 0.08;  // TrackParams of the last run
 
   // Images (full size at construction; headers of the run's size view them).
   cv::Mat grey_buf_[3];

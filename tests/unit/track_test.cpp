@@ -132,6 +132,15 @@ bool bar_covers(int k, int x, int sway_px, int bar_step_px, int frames) {
   return x + drift >= bx0 && x + drift < bx0 + test_scene::kBarW;
 }
 
+// Runs the Visibility rule over scene s.
+::testing::AssertionResult run_visibility(Tracker& tracker, const test_scene::MovingBar& s) {
+  TrackParams p;
+  p.rule = SourceRule::Visibility;
+  auto stats = tracker.run(s.mesh, s.frames(), p);
+  if (!stats) return ::testing::AssertionFailure() << stats.error().message;
+  return ::testing::AssertionSuccess();
+}
+
 TEST(Track, VisibilityGivesEveryHiddenFaceAFrameWhereTheBarIsElsewhere) {
   const auto s = make_moving_bar(12, 0, 6);
   Tracker tracker(scene_limits());
@@ -164,10 +173,7 @@ TEST(Track, VisibilityTakesNoFrameThatStillShowsAPlainBarJustInFrontOfTheBody) {
   look.plain_bar = true;
   const auto s = make_moving_bar(12, 0, 6, look);
   Tracker tracker(scene_limits());
-  TrackParams p;
-  p.rule = SourceRule::Visibility;
-  auto stats = tracker.run(s.mesh, s.frames(), p);
-  ASSERT_TRUE(stats) << stats.error().message;
+  ASSERT_TRUE(run_visibility(tracker, s));
   int recovered = 0;
   for (auto fh : s.mesh.faces()) {
     if (s.mesh.data(fh).hole == 0) continue;
@@ -194,10 +200,7 @@ TEST(Track, RegionBehindThePartWithoutFacesIsSeenWhereItLiesDeeper) {
   ASSERT_LE(s.bar_x0, look.recess_x0);
   ASSERT_GE(s.bar_x0 + test_scene::kBarW, look.recess_x1);
   Tracker tracker(scene_limits());
-  TrackParams p;
-  p.rule = SourceRule::Visibility;
-  auto stats = tracker.run(s.mesh, s.frames(), p);
-  ASSERT_TRUE(stats) << stats.error().message;
+  ASSERT_TRUE(run_visibility(tracker, s));
   const int capture = static_cast<int>(s.color_views.size()) - 1;
   int pixels = 0, earlier = 0;
   for (int y = test_scene::kBarY0 + 3; y < test_scene::kBarY0 + test_scene::kBarH - 3; ++y)
@@ -210,6 +213,23 @@ TEST(Track, RegionBehindThePartWithoutFacesIsSeenWhereItLiesDeeper) {
       EXPECT_FALSE(bar_covers(frame, x, 0, 6, 12)) << "pixel " << x << "," << y << " given frame " << frame;
     }
   EXPECT_EQ(earlier, pixels) << "pixels of the deeper surface taken from an earlier frame";
+}
+
+// The parallax term of the sway map needs the surface's depth; a filled patch
+// may lie centimetres off it, the source frame's depth does not.
+TEST(Track, ObservedDepthIsTheSourceFramesDepthWithinTheVisibilityBand) {
+  const auto s = make_moving_bar(12, 0, 6);
+  Tracker tracker(scene_limits());
+  ASSERT_TRUE(run_visibility(tracker, s));
+  // Body column 100 of the bar's rows, in frame 2 (the bar far to the left).
+  const DepthView depth = s.depth_views[2];
+  const float u = 100, v = test_scene::kBarY0 + 10;
+  // The band: measured depth at most visible_near_m (4 cm) nearer, visible_far_m (8 cm) farther.
+  EXPECT_NEAR(tracker.observed_depth(1, 2, depth, u, v, 1.95f), 2.0f, 1e-3f) << "5 cm in front: the frame's 2.0 m";
+  EXPECT_NEAR(tracker.observed_depth(1, 2, depth, u, v, 2.03f), 2.0f, 1e-3f) << "3 cm behind: the frame's 2.0 m";
+  EXPECT_FLOAT_EQ(tracker.observed_depth(1, 2, depth, u, v, 1.90f), 1.90f) << "10 cm in front: not that surface";
+  EXPECT_FLOAT_EQ(tracker.observed_depth(1, 2, depth, u, v, 2.05f), 2.05f) << "5 cm behind: not that surface";
+  EXPECT_FLOAT_EQ(tracker.observed_depth(1, 2, DepthView{}, u, v, 1.97f), 1.97f) << "no depth: unchanged";
 }
 
 TEST(Track, ScoutFindsTheOnsetWithinAFrame) {
