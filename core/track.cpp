@@ -707,12 +707,19 @@ bool Tracker::on_body(DepthView depth, float u, float v, int hole) const noexcep
   return n >= 5;
 }
 
-int Tracker::depth_window(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth, double near_m,
-                          double far_m, std::uint16_t (&out_mm)[9], float& mu, float& mv) const noexcept {
+void Tracker::frame_pixel(float cu, float cv_, double z_m, const SwayMap& a, float& mu, float& mv, int& px,
+                          int& py) const noexcept {
   float du, dv;
   a.apply(cu, cv_, static_cast<float>(z_m), mu, mv);
   camera_.color_to_depth(mu, mv, z_m, du, dv);
-  const int px = static_cast<int>(std::lround(du)), py = static_cast<int>(std::lround(dv));
+  px = static_cast<int>(std::lround(du));
+  py = static_cast<int>(std::lround(dv));
+}
+
+int Tracker::depth_window(float cu, float cv_, double z_m, const SwayMap& a, DepthView depth, double near_m,
+                          double far_m, std::uint16_t (&out_mm)[9], float& mu, float& mv) const noexcept {
+  int px, py;
+  frame_pixel(cu, cv_, z_m, a, mu, mv, px, py);
   const double z_mm = z_m * 1000.0, near_mm = near_m * 1000.0, far_mm = far_m * 1000.0;
   int n = 0;
   for (int yy = py - 1; yy <= py + 1; ++yy)
@@ -733,8 +740,8 @@ bool Tracker::point_seen(float cu, float cv_, double z_m, const SwayMap& a, Dept
   std::uint16_t d_mm[9];
   float mu, mv;
   const int agree = depth_window(cu, cv_, z_m, a, depth, params.visible_near_m, params.visible_far_m, d_mm, mu, mv);
-  const double z_mm = z_m * 1000.0;
   if (agree <= 0) return false;
+  const double z_mm = z_m * 1000.0;
   const std::uint16_t nearest_mm = *std::min_element(d_mm, d_mm + agree);
   // Depth cannot tell a part lying just in front of the body (a forearm
   // 2 cm off the belly at the elbow) from a body that bulges in front of
@@ -792,10 +799,9 @@ bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int fra
 
 float Tracker::depth_behind(float cu, float cv_, float z_m, const SwayMap& a, DepthView depth,
                             const TrackParams& params) const noexcept {
-  float mu, mv, du, dv;
-  a.apply(cu, cv_, z_m, mu, mv);
-  camera_.color_to_depth(mu, mv, z_m, du, dv);
-  const int px = static_cast<int>(std::lround(du)), py = static_cast<int>(std::lround(dv));
+  float mu, mv;
+  int px, py;
+  frame_pixel(cu, cv_, z_m, a, mu, mv, px, py);
   if (px < 0 || py < 0 || px >= depth.width || py >= depth.height) return 0;
   const float d_m = static_cast<float>(depth.at(px, py)) / 1000.f;
   if (!(d_m > z_m + static_cast<float>(params.visible_far_m)) || d_m > z_m + static_cast<float>(params.body_band_far_m))

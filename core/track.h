@@ -265,6 +265,10 @@ class Tracker {
   bool build_pyramid(const ColorView& color, int slot, bool frame_features, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
+  // Where capture-frame colour pixel (cu, cv_) at z_m (metres) lies in a frame
+  // mapped by `a`: that frame's colour pixel (mu, mv) and depth pixel (px, py).
+  void frame_pixel(float cu, float cv_, double z_m, const SwayMap& a, float& mu, float& mv, int& px,
+                   int& py) const noexcept;
   // The measured depths (mm, into out_mm) of the 3x3 depth pixels around
   // where capture-frame colour pixel (cu, cv_) at z_m (metres) lies in a frame
   // mapped by `a` ((mu, mv): that frame's colour pixel); their count, or -1

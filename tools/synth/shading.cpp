@@ -80,12 +80,7 @@ core::Bgr8 to_bgr(Rgb c) {
   return {q(c.b), q(c.g), q(c.r)};
 }
 
-}  // namespace
-
-namespace {
-
-// The albedo at point p (camera frame, metres) of what `hit` struck, and the
-// surface normal there.
+// The albedo at point p (camera frame, metres) of what `hit` struck.
 Rgb albedo_at(const Scene& scene, const Hit& hit, Vec3 p) {
   if (hit.id == kHitWall) {
     const bool line = wrap(p.x, 0.5) < 0.01 || wrap(p.y, 0.5) < 0.01;
@@ -96,6 +91,7 @@ Rgb albedo_at(const Scene& scene, const Hit& hit, Vec3 p) {
   return albedo(prim.part, prim.tex_axes.transposed() * (p - prim.tex_origin));
 }
 
+// The outward surface normal of what `hit` struck, at p.
 Vec3 normal_at(const Scene& scene, const Hit& hit, Vec3 p) {
   if (hit.id == kHitWall) return {0, 0, -1};
   if (hit.id == kHitFloor) return {0, -1, 0};

@@ -22,6 +22,7 @@ namespace boothscan::synth {
 // stripes (under 4 px wide at the booth's distance), and then no resampling of
 // a frame at sub-pixel positions could match them.
 core::Bgr8 shade(const Scene& scene, const core::Intrinsics& k, const Hit& hit, int u, int v, double exposure);
+
 // Shades a whole hit buffer into `out` (resized to fit).
 void shade_image(const Scene& scene, const core::Intrinsics& k, const HitBuffer& hits, double exposure,
                  core::ColorImage& out);
