@@ -118,6 +118,12 @@ float median_of(std::vector<float>& v, std::size_t n) {
   return *mid;
 }
 
+// The median (metres) of n > 0 measured depths in millimetres (reordered).
+float median_depth_m(std::uint16_t* d_mm, int n) {
+  std::nth_element(d_mm, d_mm + n / 2, d_mm + n);
+  return static_cast<float>(d_mm[n / 2]) / 1000.f;
+}
+
 void ensure_kernel(cv::Mat& kernel, int& size_now, int radius) {
   if (size_now == radius) return;
   kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
@@ -760,10 +766,7 @@ bool Tracker::point_seen(float cu, float cv_, double z_m, const SwayMap& a, Dept
       if (l1 <= params.same_colour_l1) return false;
     }
   }
-  if (seen_z_m) {
-    std::nth_element(d_mm, d_mm + agree / 2, d_mm + agree);
-    *seen_z_m = static_cast<float>(d_mm[agree / 2]) / 1000.f;
-  }
+  if (seen_z_m) *seen_z_m = median_depth_m(d_mm, agree);
   return true;
 }
 
@@ -772,9 +775,7 @@ float Tracker::observed_depth(int hole, int frame, DepthView depth, float cu, fl
   std::uint16_t d_mm[9];
   float mu, mv;
   const int n = depth_window(cu, cv_, z_m, motion(hole, frame), depth, visible_near_m_, visible_far_m_, d_mm, mu, mv);
-  if (n <= 0) return z_m;
-  std::nth_element(d_mm, d_mm + n / 2, d_mm + n);
-  return static_cast<float>(d_mm[n / 2]) / 1000.f;
+  return n > 0 ? median_depth_m(d_mm, n) : z_m;
 }
 
 bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth,

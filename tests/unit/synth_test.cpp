@@ -31,6 +31,15 @@ SynthParams small(ScenarioId scenario, BoothKind booth = BoothKind::Open, bool i
   return p;
 }
 
+// One ideal frame of `scenario` at width x height.
+SynthParams single_frame(ScenarioId scenario, int width, int height) {
+  SynthParams p = small(scenario);
+  p.frames = 1;
+  p.width = width;
+  p.height = height;
+  return p;
+}
+
 SynthOutput render_ok(const SynthParams& p) {
   auto out = render_sequence(p);
   EXPECT_TRUE(out.has_value()) << (out ? "" : out.error().message);
@@ -149,11 +158,7 @@ TEST(Synth, NoOcclusionScenarioHasNoOccluderAndHiddenEqualsVisible) {
 // green-to-red ratio; a point-sampled render has nothing else (aliased edges,
 // which no resampling at sub-pixel positions can match).
 TEST(Synth, ShirtStripeEdgesBlendOverThePixelArea) {
-  SynthParams p = small(ScenarioId::NoOcclusion);
-  p.width = 640;
-  p.height = 480;
-  p.frames = 1;
-  const SynthOutput out = render_ok(p);
+  const SynthOutput out = render_ok(single_frame(ScenarioId::NoOcclusion, 640, 480));
   const core::ColorImage& color = out.frames.back().color;
   const core::GreyImage& labels = out.truth.labels;
   // Green / red of the three albedos of the check (tools/synth/shading.cpp).
@@ -230,10 +235,7 @@ TEST(Synth, WallFloorBackgroundHasNoPersonInIt) {
 }
 
 TEST(Synth, SizesUpTo1280x720WorkAndLargerAreRejected) {
-  SynthParams p = small(ScenarioId::ArmAcross);
-  p.frames = 1;
-  p.width = 1280;
-  p.height = 720;
+  SynthParams p = single_frame(ScenarioId::ArmAcross, 1280, 720);
   const SynthOutput big = render_ok(p);
   EXPECT_EQ(big.truth.labels.width(), 1280);
   EXPECT_EQ(big.frames[0].color.height(), 720);
