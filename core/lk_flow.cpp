@@ -455,22 +455,28 @@ bool refine(const LkPyramid& next, int level, int win, const Window& tw, const W
   return true;
 }
 
-// One point, coarse to fine. `window(level)` gives the previous image's
-// window at that level (prepared now, or earlier by LkTemplates). On
+// Where one point's search starts in `next`: level-0 position and level.
+struct SearchStart {
+  double x = 0, y = 0;
+  int level = 0;
+};
+
+// One point, coarse to fine from `start`. `window(level)` gives the previous
+// image's window at that level (prepared now, or earlier by LkTemplates). On
 // success, status 1 and the mean absolute grey difference of the final
 // window against level 0's.
 template <class WindowOf>
-void track_point(const LkPyramid& next, int win, int max_level, double px, double py, const LkParams& params,
-                 WindowOf window, cv::Point2f& out, std::uint8_t& status, float& err, std::uint8_t* patch,
+void track_point(const LkPyramid& next, int win, SearchStart start, const LkParams& params, WindowOf window,
+                 cv::Point2f& out, std::uint8_t& status, float& err, std::uint8_t* patch,
                  std::int16_t* jval) noexcept {
   status = 0;
   err = 0;
   bool ok = true;
   double qx = 0, qy = 0;  // estimate in `next` at the current level (point, not window corner)
   WindowValues v0{};
-  for (int level = max_level; level >= 0; --level) {
+  for (int level = start.level; level >= 0; --level) {
     const double s = 1.0 / static_cast<double>(1 << level);
-    if (level == max_level) qx = px * s, qy = py * s;
+    if (level == start.level) qx = start.x * s, qy = start.y * s;
     else qx *= 2, qy *= 2;
     WindowValues v{};
     const Window tw = window(level, v);
@@ -520,7 +526,7 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
     const double px = in[i].x, py = in[i].y;
     if (!usable || !std::isfinite(px) || !std::isfinite(py)) continue;
     track_point(
-        next, win, max_level, px, py, params,
+        next, win, SearchStart{px, py, max_level}, params,
         [&](int level, WindowValues& v) {
           v = {grey, gx, gy};
           return prepare_window(prev, level, win, px, py, params, grey, gx, gy, scratch);
@@ -569,7 +575,7 @@ void LkTemplates::prepare(const LkPyramid& prev, std::span<const cv::Point2f> po
 }
 
 void lk_track(const LkTemplates& from, std::size_t first, const LkPyramid& next, std::span<cv::Point2f> out,
-              std::span<std::uint8_t> status, std::span<float> err) noexcept {
+              std::span<std::uint8_t> status, std::span<float> err, const LkGuess& guess) noexcept {
   const std::size_t n = std::min({out.size(), status.size(), err.size(), from.n_ > first ? from.n_ - first : 0});
   const LkParams& params = from.params_;
   const int win = params.window_px;
@@ -585,8 +591,11 @@ void lk_track(const LkTemplates& from, std::size_t first, const LkPyramid& next,
     out[k] = from.points_[i];
     const double px = from.points_[i].x, py = from.points_[i].y;
     if (!usable || !std::isfinite(px) || !std::isfinite(py)) continue;
+    SearchStart start{px, py, max_level};
+    if (k < guess.at.size() && std::isfinite(guess.at[k].x) && std::isfinite(guess.at[k].y))
+      start = {guess.at[k].x, guess.at[k].y, clampi(guess.top_level, 0, max_level)};
     track_point(
-        next, win, max_level, px, py, params,
+        next, win, start, params,
         [&](int level, WindowValues& v) {
           if (i < from.cached_) {
             const std::size_t w = i * (kLevelCap + 1) + static_cast<std::size_t>(level);

@@ -135,6 +135,16 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
               std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
               const LkParams& params) noexcept;
 
+// Where each point is expected in `next` (level-0 pixels) and the coarsest
+// level to search from there: OpenCV's OPTFLOW_USE_INITIAL_FLOW with a lower
+// maxLevel. A guess within about window_px / 2 x 2^top_level of the answer
+// converges as the full pyramid from the point itself would; a non-finite
+// guess (or an empty `at`) searches from the point over every level.
+struct LkGuess {
+  std::span<const cv::Point2f> at;  // one per tracked point, or empty
+  int top_level = 0;
+};
+
 // The previous image's side of lk_track for a fixed set of points, computed
 // once: each point's window at every level (interpolated grey levels and
 // derivatives, structure tensor). Why: sway compensation tracks the same
@@ -154,7 +164,8 @@ class LkTemplates {
 
  private:
   friend void lk_track(const LkTemplates& from, std::size_t first, const LkPyramid& next,
-                       std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err) noexcept;
+                       std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
+                       const LkGuess& guess) noexcept;
   std::size_t offset(std::size_t i, int level) const noexcept;
   const LkPyramid* prev_ = nullptr;
   LkParams params_;
@@ -168,9 +179,11 @@ class LkTemplates {
 
 // lk_track(prev, next, points, ...) for the prepared points [first, first +
 // out.size()) (clipped to size()), from their kept windows: the same results
-// bit for bit. The parameters are those given to prepare().
+// bit for bit. The parameters are those given to prepare(). With a guess,
+// point first + i starts at guess.at[i] on guess.top_level (clamped to the
+// prepared levels).
 void lk_track(const LkTemplates& from, std::size_t first, const LkPyramid& next, std::span<cv::Point2f> out,
-              std::span<std::uint8_t> status, std::span<float> err) noexcept;
+              std::span<std::uint8_t> status, std::span<float> err, const LkGuess& guess = {}) noexcept;
 
 // Shi-Tomasi corners as goodFeaturesToTrack (block 3, Sobel 3, minimum
 // eigenvalue): within `roi` of `grey` (clipped; read only inside it, its edge

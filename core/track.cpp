@@ -92,6 +92,8 @@ constexpr int kLkSearchMarginPx = 32;
 // again per frame (same results, more time).
 constexpr std::size_t kBorderTemplateValues = std::size_t{1} << 20;
 
+constexpr float kNoGuess = std::numeric_limits<float>::quiet_NaN();  // LkGuess: search from the point
+
 LkLimits lk_limits(const Limits& l) {
   return LkLimits{std::max(1, l.max_width), std::max(1, l.max_height), kLkMaxLevels, std::max(1, l.max_holes)};
 }
@@ -176,6 +178,7 @@ Tracker::Tracker(const Limits& limits)
   feat_start_.assign(max_holes_ + 1, 0);
   border_start_.assign(max_holes_ + 1, 0);
   hole_done_.assign(max_holes_, 0);
+  guess_frame_.assign(max_holes_, -1);
   hole_f_.assign(max_holes_ * max_frames_, cv::Point2f());
   votes_.assign(max_holes_ * 256, 0);
   processed_.assign(max_frames_, 0);
@@ -191,6 +194,7 @@ Tracker::Tracker(const Limits& limits)
   feat_at_.assign(nf * max_frames_, {});
   border_capture_.assign(nb, {});
   border_frame_.assign(nb, {});
+  border_guess_.assign(nb, {});
   fit_src_.assign(nb, {});
   fit_dst_.assign(nb, {});
   border_z_.assign(nb, 0);
@@ -637,15 +641,27 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
   const int b = border_start_[k], n = border_start_[k + 1] - b;
   if (n <= 0) return false;
   const std::size_t un = static_cast<std::size_t>(n);
+  // Each feature is searched for where the next later frame showed it: the
+  // body moves a pixel or so from frame to frame, but up to tens of pixels
+  // from the capture frame to the oldest, which took every pyramid level
+  // from the capture position. A feature lost there, or a hole not fitted
+  // there (Scout fits only its source frame; unusable frames are skipped),
+  // is searched from the capture position over every level.
+  LkGuess guess;
+  if (params.sway_search_level >= 0 && guess_frame_[k] == frame + 1)
+    guess = LkGuess{{&border_guess_[static_cast<std::size_t>(b)], un}, params.sway_search_level};
   lk_track(border_templates_, static_cast<std::size_t>(b), pyramid_[static_cast<std::size_t>(slot)],
-           {&border_frame_[static_cast<std::size_t>(b)], un}, {lk_status_.data(), un}, {lk_err_.data(), un});
+           {&border_frame_[static_cast<std::size_t>(b)], un}, {lk_status_.data(), un}, {lk_err_.data(), un}, guess);
+  guess_frame_[k] = frame;
   int m = 0;
   cv::Rect tracked;
   for (int i = 0; i < n; ++i) {
     const cv::Point2f q = border_frame_[static_cast<std::size_t>(b + i)];
+    border_guess_[static_cast<std::size_t>(b + i)] = cv::Point2f(kNoGuess, kNoGuess);
     if (!lk_status_[static_cast<std::size_t>(i)] || lk_err_[static_cast<std::size_t>(i)] > params.max_track_error ||
         q.x < 0 || q.y < 0 || q.x >= static_cast<float>(width_) || q.y >= static_cast<float>(height_))
       continue;
+    border_guess_[static_cast<std::size_t>(b + i)] = q;
     fit_src_[static_cast<std::size_t>(m)] = border_capture_[static_cast<std::size_t>(b + i)];
     fit_dst_[static_cast<std::size_t>(m)] = q;
     fit_z_[static_cast<std::size_t>(m)] = border_z_[static_cast<std::size_t>(b + i)];
@@ -1039,6 +1055,8 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   build_pyramid(capture, 0, true, params);
   border_templates_.prepare(pyramid_[0], {border_capture_.data(), static_cast<std::size_t>(border_start_[n_holes_])},
                             lk_params(params));
+  std::copy_n(border_capture_.begin(), border_start_[n_holes_], border_guess_.begin());
+  std::fill_n(guess_frame_.begin(), n_holes_, c);
   const int total_feat = feat_start_[n_holes_];
   for (std::size_t k = 0; k < n_holes_; ++k) {
     hole_done_[k] = 0;

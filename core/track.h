@@ -170,6 +170,11 @@ struct TrackParams {
   bool compensate_sway = true;          // map recovered UVs through the body's motion
   SwayModel sway_model = SwayModel::AffineDepth;  // measured best (same test)
   int min_sway_features = 6;            // below: median translation; below 3: identity
+  // Border features are searched for from where the next later frame showed
+  // them, from this pyramid level down; -1: from their capture position over
+  // every level (the answers agree within LK's convergence where both find
+  // the feature; about three times the Newton steps).
+  int sway_search_level = 0;
   double sway_min_depth_span_m = 0.02;  // AffineDepth: features spanning less depth (10th-90th %) fit no parallax
 };
 
@@ -329,6 +334,7 @@ class Tracker {
   std::vector<float> hole_zmin_, hole_zmax_, hole_zmed_;
   std::vector<int> feat_start_, border_start_;  // ranges into the point arrays (size max_holes+1)
   std::vector<std::uint8_t> hole_done_;
+  std::vector<int> guess_frame_;  // per hole: the frame border_guess_ holds (NaN: lost there)
   std::vector<cv::Point2f> hole_f_;             // median feature per (hole, frame): max_holes x max_frames
   std::vector<int> votes_;                      // occluder votes per hole: max_holes x 256
   std::vector<int> processed_;                  // frames tracked, newest first
@@ -340,7 +346,7 @@ class Tracker {
   std::vector<std::uint8_t> feat_alive_, lk_status_;
   std::vector<float> lk_err_;
   std::vector<cv::Point2f> feat_at_;            // positions per frame: max_frames x total features
-  std::vector<cv::Point2f> border_capture_, border_frame_, fit_src_, fit_dst_;
+  std::vector<cv::Point2f> border_capture_, border_frame_, border_guess_, fit_src_, fit_dst_;
   std::vector<float> border_z_, fit_z_;  // capture depth (m) of each border feature, of each pair fitted
   std::vector<cv::Point2f> corners_;
   std::vector<float> scratch_x_, scratch_y_;

@@ -299,6 +299,54 @@ TEST(LkFlow, TemplatesTrackAsLkTrackDoesBitForBitKeptOrNot) {
   EXPECT_GT(tracked, 3 * 20) << "most points must track for the comparison to mean something";
 }
 
+// Sway compensation searches each border feature from where the frame before
+// showed it, on level 0 only: near the answer that finds what the full
+// pyramid finds from the point itself, and the guess is what does it (level 0
+// from the point itself cannot reach a shift of 30 px).
+TEST(LkFlow, TemplatesFromANearGuessFindALargeShiftOnLevelZeroAsThePyramidDoes) {
+  constexpr double tx = -24.2, ty = 17.1;
+  const Grey a = render(320, 240, [](int x, int y, double& sx, double& sy) { sx = x, sy = y; });
+  const Grey b = render(320, 240, [&](int x, int y, double& sx, double& sy) { sx = x - tx, sy = y - ty; });
+  LkPyramid pa(kLimits), pb(kLimits);
+  ASSERT_TRUE(pa.build(a.view(), {&kWhole, 1}, 3, 21).has_value());
+  ASSERT_TRUE(pb.build(b.view(), {&kWhole, 1}, 3, 21).has_value());
+  const auto pts = grid(320, 240, 56, 23);
+  const std::size_t n = pts.size();
+  const LkParams params;
+  LkTemplates kept(n, n * 3 * 21 * 22 * 4);
+  kept.prepare(pa, pts, params);
+  // The guesses: the truth off by up to 1.5 px, as a frame-to-frame sway leaves it.
+  std::vector<cv::Point2f> near(n), self(pts);
+  for (std::size_t i = 0; i < n; ++i)
+    near[i] = cv::Point2f(static_cast<float>(pts[i].x + tx + 1.5 * std::cos(0.7 * static_cast<double>(i))),
+                          static_cast<float>(pts[i].y + ty + 1.5 * std::sin(0.7 * static_cast<double>(i))));
+  std::vector<cv::Point2f> full(n), guessed(n), unguided(n);
+  std::vector<std::uint8_t> sf(n), sg(n), su(n);
+  std::vector<float> ef(n), eg(n), eu(n);
+  lk_track(kept, 0, pb, full, sf, ef);
+  lk_track(kept, 0, pb, guessed, sg, eg, LkGuess{near, 0});
+  lk_track(kept, 0, pb, unguided, su, eu, LkGuess{self, 0});
+  int reached_full = 0, reached_unguided = 0;
+  auto reached = [&](const std::vector<cv::Point2f>& out, const std::vector<std::uint8_t>& st, std::size_t i,
+                     double tol) {
+    return st[i] && std::hypot(out[i].x - (pts[i].x + tx), out[i].y - (pts[i].y + ty)) < tol;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_TRUE(reached(guessed, sg, i, 0.05)) << "point " << i << " from the guess (" << near[i].x << ", "
+                                               << near[i].y << ") ended at (" << guessed[i].x << ", " << guessed[i].y
+                                               << "), status " << int{sg[i]};
+    // Where the full pyramid finds it too, the same answer.
+    if (reached(full, sf, i, 0.05)) {
+      ++reached_full;
+      EXPECT_LT(std::hypot(guessed[i].x - full[i].x, guessed[i].y - full[i].y), 0.02) << "point " << i;
+    }
+    reached_unguided += reached(unguided, su, i, 0.5);
+  }
+  EXPECT_GT(reached_full, static_cast<int>(n) / 2) << "the full pyramid must find most for the comparison";
+  EXPECT_LT(reached_unguided, static_cast<int>(n) / 4) << "level 0 alone from the point itself reaches the shift: "
+                                                          "the test does not show the guess doing the work";
+}
+
 // A checkerboard of 8-px squares over the whole image, grey 140 +- contrast / 2
 // (200 left of x = 80, `contrast_right` right of it); its inner corners sit
 // between pixels at (8i - 0.5, 8j - 0.5), i = 1..19, j = 1..14.
