@@ -512,7 +512,7 @@ constexpr std::size_t kWinValues = static_cast<std::size_t>(kLkMaxWindowPx) * (k
 
 void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::Point2f> in,
               std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
-              const LkParams& params) noexcept {
+              const LkParams& params, const LkGuess& guess) noexcept {
   const std::size_t n = std::min({in.size(), out.size(), status.size(), err.size()});
   const int win = params.window_px;
   const int max_level = std::min({params.max_level, prev.levels(), next.levels()});
@@ -525,8 +525,11 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
     out[i] = in[i];
     const double px = in[i].x, py = in[i].y;
     if (!usable || !std::isfinite(px) || !std::isfinite(py)) continue;
+    SearchStart start{px, py, max_level};
+    if (i < guess.at.size() && std::isfinite(guess.at[i].x) && std::isfinite(guess.at[i].y))
+      start = {guess.at[i].x, guess.at[i].y, clampi(guess.top_level, 0, max_level)};
     track_point(
-        next, win, SearchStart{px, py, max_level}, params,
+        next, win, start, params,
         [&](int level, WindowValues& v) {
           v = {grey, gx, gy};
           return prepare_window(prev, level, win, px, py, params, grey, gx, gy, scratch);

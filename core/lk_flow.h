@@ -124,17 +124,6 @@ struct LkParams {
   double min_eigen_threshold = 1e-4;
 };
 
-// Tracks points from `prev` to `next` (pyramids of the same image size,
-// built with window >= params.window_px). out[i] is the position in `next`
-// (level-0 pixels, pixel centres at integers); status[i] 1 = tracked, 0 =
-// lost: the window left the image or the built areas, its texture is flat
-// (min eigenvalue below the threshold) or the result is outside the image.
-// err[i] = mean absolute grey difference over the final window (0..255).
-// Sizes: out, status, err >= in.size(). Allocates nothing.
-void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::Point2f> in,
-              std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
-              const LkParams& params) noexcept;
-
 // Where each point is expected in `next` (level-0 pixels) and the coarsest
 // level to search from there: OpenCV's OPTFLOW_USE_INITIAL_FLOW with a lower
 // maxLevel. A guess within about window_px / 2 x 2^top_level of the answer
@@ -144,6 +133,18 @@ struct LkGuess {
   std::span<const cv::Point2f> at;  // one per tracked point, or empty
   int top_level = 0;
 };
+
+// Tracks points from `prev` to `next` (pyramids of the same image size,
+// built with window >= params.window_px). out[i] is the position in `next`
+// (level-0 pixels, pixel centres at integers); status[i] 1 = tracked, 0 =
+// lost: the window left the image or the built areas, its texture is flat
+// (min eigenvalue below the threshold) or the result is outside the image.
+// err[i] = mean absolute grey difference over the final window (0..255).
+// Sizes: out, status, err >= in.size(). Allocates nothing. With a guess,
+// point i starts at guess.at[i] on guess.top_level (clamped to max_level).
+void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::Point2f> in,
+              std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
+              const LkParams& params, const LkGuess& guess = {}) noexcept;
 
 // The previous image's side of lk_track for a fixed set of points, computed
 // once: each point's window at every level (interpolated grey levels and

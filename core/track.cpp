@@ -188,6 +188,8 @@ Tracker::Tracker(const Limits& limits)
   feat_capture_.assign(nf, {});
   feat_prev_.assign(nf, {});
   feat_next_.assign(nf, {});
+  feat_in_.assign(nf, {});
+  feat_guess_.assign(nf, {});
   feat_alive_.assign(nf, 0);
   lk_status_.assign(std::max(nf, nb), 0);
   lk_err_.assign(std::max(nf, nb), 0);
@@ -409,6 +411,7 @@ bool Tracker::build_pyramid(const ColorView& color, int slot, bool capture_point
   const cv::Rect image(0, 0, width_, height_);
   int n = 0;
   for (std::size_t h = 0; h < n_holes_; ++h) {
+    if (!capture_points && hole_done_[h]) continue;  // nothing of it is tracked any more
     cv::Rect box = border_box_[h];
     for (int i = feat_start_[h]; i < feat_start_[h + 1]; ++i) {
       const auto ui = static_cast<std::size_t>(i);
@@ -1099,9 +1102,25 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     ++stats.frames_tracked;
     if (total_feat > 0) {
       const std::size_t un = static_cast<std::size_t>(total_feat);
+      // Lost features and those of finished holes are not tracked (a
+      // non-finite point is skipped). The others start where their motion
+      // over the last two tracked frames puts them, one level below the
+      // top: the arm moves several pixels a frame, but smoothly.
+      const int p2 = n_processed >= 2 ? processed_[static_cast<std::size_t>(n_processed - 2)] : -1;
+      for (std::size_t h = 0; h < n_holes_; ++h)
+        for (int i = feat_start_[h]; i < feat_start_[h + 1]; ++i) {
+          const auto ui = static_cast<std::size_t>(i);
+          const bool tracked = feat_alive_[ui] && !hole_done_[h];
+          feat_in_[ui] = tracked ? feat_prev_[ui] : cv::Point2f(kNoGuess, kNoGuess);
+          feat_guess_[ui] = cv::Point2f(kNoGuess, kNoGuess);
+          if (tracked && p2 >= 0 && params.part_search_level >= 0) {
+            const cv::Point2f before = feat_at_[static_cast<std::size_t>(p2) * un + ui];
+            feat_guess_[ui] = feat_prev_[ui] + (feat_prev_[ui] - before);
+          }
+        }
       lk_track(pyramid_[static_cast<std::size_t>(next_slot)], pyramid_[static_cast<std::size_t>(slot)],
-               {feat_prev_.data(), un}, {feat_next_.data(), un}, {lk_status_.data(), un}, {lk_err_.data(), un},
-               lk_params(params));
+               {feat_in_.data(), un}, {feat_next_.data(), un}, {lk_status_.data(), un}, {lk_err_.data(), un},
+               lk_params(params), LkGuess{{feat_guess_.data(), un}, params.part_search_level});
       for (int i = 0; i < total_feat; ++i) {
         const auto ui = static_cast<std::size_t>(i);
         const cv::Point2f q = feat_next_[ui];

@@ -175,6 +175,10 @@ struct TrackParams {
   // every level (the answers agree within LK's convergence where both find
   // the feature; about three times the Newton steps).
   int sway_search_level = 0;
+  // Features on the occluding part are searched for where their motion over
+  // the two tracked frames before puts them, from this level down; -1: from
+  // where the frame before showed them, over every level.
+  int part_search_level = 1;
   double sway_min_depth_span_m = 0.02;  // AffineDepth: features spanning less depth (10th-90th %) fit no parallax
 };
 
@@ -345,6 +349,7 @@ class Tracker {
   std::vector<cv::Point2f> feat_capture_, feat_prev_, feat_next_;
   std::vector<std::uint8_t> feat_alive_, lk_status_;
   std::vector<float> lk_err_;
+  std::vector<cv::Point2f> feat_in_, feat_guess_;  // lk_track's input and guesses, per feature
   std::vector<cv::Point2f> feat_at_;            // positions per frame: max_frames x total features
   std::vector<cv::Point2f> border_capture_, border_frame_, border_guess_, fit_src_, fit_dst_;
   std::vector<float> border_z_, fit_z_;  // capture depth (m) of each border feature, of each pair fitted

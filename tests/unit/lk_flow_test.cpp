@@ -302,7 +302,8 @@ TEST(LkFlow, TemplatesTrackAsLkTrackDoesBitForBitKeptOrNot) {
 // Sway compensation searches each border feature from where the frame before
 // showed it, on level 0 only: near the answer that finds what the full
 // pyramid finds from the point itself, and the guess is what does it (level 0
-// from the point itself cannot reach a shift of 30 px).
+// from the point itself cannot reach a shift of 30 px). The occluding part's
+// features take guesses through the plain lk_track the same way.
 TEST(LkFlow, TemplatesFromANearGuessFindALargeShiftOnLevelZeroAsThePyramidDoes) {
   constexpr double tx = -24.2, ty = 17.1;
   const Grey a = render(320, 240, [](int x, int y, double& sx, double& sy) { sx = x, sy = y; });
@@ -326,6 +327,15 @@ TEST(LkFlow, TemplatesFromANearGuessFindALargeShiftOnLevelZeroAsThePyramidDoes) 
   lk_track(kept, 0, pb, full, sf, ef);
   lk_track(kept, 0, pb, guessed, sg, eg, LkGuess{near, 0});
   lk_track(kept, 0, pb, unguided, su, eu, LkGuess{self, 0});
+  // The same guesses without templates: the same answers bit for bit.
+  std::vector<cv::Point2f> plain(n);
+  std::vector<std::uint8_t> sp(n);
+  std::vector<float> ep(n);
+  lk_track(pa, pb, pts, plain, sp, ep, params, LkGuess{near, 0});
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_EQ(sp[i], sg[i]) << "point " << i;
+    EXPECT_EQ(std::memcmp(&plain[i], &guessed[i], sizeof(cv::Point2f)), 0) << "point " << i;
+  }
   int reached_full = 0, reached_unguided = 0;
   auto reached = [&](const std::vector<cv::Point2f>& out, const std::vector<std::uint8_t>& st, std::size_t i,
                      double tol) {
