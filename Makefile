@@ -256,7 +256,11 @@ $(BUILD)/tests/vm_guest_tests: $(call obj,$(VM_GUEST_SRC)) $(ALL_LIBS)
 
 # Quality targets of the open issues, measured against synth ground truth. Not
 # part of `make test` until they hold: `make quality` runs them and prints the
-# figures.
+# figures. The cases that meet every target do run in `make test`
+# (QUALITY_MET, ~15 s), so that they keep meeting them.
+QUALITY_MET_GEOMETRY := Scenarios/GeometryQuality.*/no_occlusion_*
+QUALITY_MET_TEXTURE := Synth/TextureRecovery.*/arm_across:Synth/TextureRecovery.*/side_step:Synth/TextureRecovery.*/side_step_sway
+QUALITY_MET := $(QUALITY_MET_GEOMETRY):$(QUALITY_MET_TEXTURE):TextureQuality.ComparesSourceRulesOnSynthScenarios
 $(BUILD)/tests/quality_tests: $(call obj,$(QUALITY_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS)
 	@mkdir -p $(@D)
 	@$(if $(Q),echo "  LD      $@")
@@ -312,6 +316,8 @@ test-vm: $(TEST_VM_GUEST)
 
 check-tests: all
 	@tests/run_suites.sh $(TEST_UNIT) $(TEST_INTEG) $(TEST_SYSTEM) $(TEST_ORACLE)
+	@echo "== the quality cases that meet their targets (QUALITY_MET)"
+	@GTEST_FILTER='$(QUALITY_MET)' tests/run_suites.sh $(TEST_QUALITY)
 
 demo: deps
 	@$(MAKE) --no-print-directory -j$(JOBS) $(BIN_CLI) $(BIN_DAEMON)
