@@ -393,6 +393,16 @@ struct WindowValues {
   const std::int16_t* grey;
   const std::int16_t* gx;
   const std::int16_t* gy;
+  const std::uint8_t* keep = nullptr;  // per value, 0 = outside the support (nullptr: all count)
+};
+
+// A point's support at one level: the window values whose level-0 depth lies
+// within the band of the point's own; the others' derivatives are zeroed, so
+// they add nothing to the structure tensor nor to the mismatch.
+struct SupportAt {
+  DepthView depth;
+  float ref_mm = 0, band_mm = 0;
+  bool active() const noexcept { return !depth.empty() && ref_mm > 0 && band_mm > 0; }
 };
 
 struct Scratch {
@@ -401,7 +411,8 @@ struct Scratch {
 };
 
 Window prepare_window(const LkPyramid& prev, int level, int win, double px, double py, const LkParams& params,
-                      std::int16_t* grey, std::int16_t* gx, std::int16_t* gy, Scratch& scratch) noexcept {
+                      std::int16_t* grey, std::int16_t* gx, std::int16_t* gy, Scratch& scratch,
+                      const SupportAt& support = {}, std::uint8_t* keep = nullptr) noexcept {
   Window tw;
   const double s = 1.0 / static_cast<double>(1 << level), hw = (win - 1) / 2;
   // Derivatives are built inside the grey area: checking them checks both.
@@ -415,6 +426,23 @@ Window prepare_window(const LkPyramid& prev, int level, int win, double px, doub
   gather_window(at.ix, at.iy, win, w, h, [&](int y) { return prev.dy_row(level, y); }, scratch.dy);
   interpolate_derivative(scratch.dx, stride, count, at.wt, gx);
   interpolate_derivative(scratch.dy, stride, count, at.wt, gy);
+  if (support.active() && keep) {
+    const int half = (1 << level) >> 1;
+    int kept = 0;
+    for (int r = 0; r < win; ++r)
+      for (int c = 0; c < stride; ++c) {
+        const int o = r * stride + c;
+        const int X = clampi(((at.ix + c) << level) + half, 0, support.depth.width - 1);
+        const int Y = clampi(((at.iy + r) << level) + half, 0, support.depth.height - 1);
+        const std::uint16_t d = support.depth.at(X, Y);
+        keep[o] = d != 0 && std::fabs(static_cast<float>(d) - support.ref_mm) <= support.band_mm ? 1 : 0;
+        if (!keep[o]) gx[o] = gy[o] = 0;
+        kept += keep[o] && c < win;
+      }
+    if (kept < win * win / 4) return tw;  // too little of the window on the point's surface
+  } else if (keep) {
+    std::fill_n(keep, count, std::uint8_t{1});
+  }
   std::int64_t a11 = 0, a12 = 0, a22 = 0;
   tensor_sums(gx, gy, count, a11, a12, a22);
   tw.a11 = static_cast<double>(a11) * kTensorScale, tw.a12 = static_cast<double>(a12) * kTensorScale;
@@ -500,9 +528,14 @@ void track_point(const LkPyramid& next, int win, SearchStart start, const LkPara
   gather_grey(next, 0, win, fin, patch);
   interpolate_grey(patch, stride, win * stride, fin.wt, jval);
   std::int64_t sad = 0;
+  int counted = 0;
   for (int r = 0; r < win; ++r)
-    for (int c = 0; c < win; ++c) sad += std::abs(jval[r * stride + c] - v0.grey[r * stride + c]);
-  err = static_cast<float>(static_cast<double>(sad) / (static_cast<double>(1 << kGreyFracBits) * win * win));
+    for (int c = 0; c < win; ++c)
+      if (!v0.keep || v0.keep[r * stride + c]) {
+        sad += std::abs(jval[r * stride + c] - v0.grey[r * stride + c]);
+        ++counted;
+      }
+  err = static_cast<float>(static_cast<double>(sad) / (static_cast<double>(1 << kGreyFracBits) * std::max(1, counted)));
   status = 1;
 }
 
@@ -512,12 +545,14 @@ constexpr std::size_t kWinValues = static_cast<std::size_t>(kLkMaxWindowPx) * (k
 
 void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::Point2f> in,
               std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
-              const LkParams& params, const LkGuess& guess) noexcept {
+              const LkParams& params, const LkGuess& guess, const LkSupport& support) noexcept {
   const std::size_t n = std::min({in.size(), out.size(), status.size(), err.size()});
   const int win = params.window_px;
   const int max_level = std::min({params.max_level, prev.levels(), next.levels()});
   const bool usable = track_usable(prev, next, win, max_level);
   std::int16_t grey[kWinValues], gx[kWinValues], gy[kWinValues], jval[kWinValues];
+  // The support of level 0 is kept for the final error; coarser levels' in `keep_level`.
+  std::uint8_t keep0[kWinValues], keep_level[kWinValues];
   Scratch scratch;
   for (std::size_t i = 0; i < n; ++i) {
     status[i] = 0;
@@ -531,8 +566,12 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
     track_point(
         next, win, start, params,
         [&](int level, WindowValues& v) {
-          v = {grey, gx, gy};
-          return prepare_window(prev, level, win, px, py, params, grey, gx, gy, scratch);
+          SupportAt at;
+          if (i < support.ref_mm.size() && std::isfinite(support.ref_mm[i]))
+            at = SupportAt{support.depth, support.ref_mm[i], support.band_mm};
+          std::uint8_t* keep = at.active() ? (level == 0 ? keep0 : keep_level) : nullptr;
+          v = {grey, gx, gy, keep};
+          return prepare_window(prev, level, win, px, py, params, grey, gx, gy, scratch, at, keep);
         },
         out[i], status[i], err[i], scratch.grey, jval);
   }

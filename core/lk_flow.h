@@ -134,6 +134,19 @@ struct LkGuess {
   int top_level = 0;
 };
 
+// Which pixels of each point's window count: those whose depth (level 0, on
+// the grey images' pixel grid: registered colour) lies within band_mm of the
+// point's own ref_mm[i]; the others add nothing to the structure tensor, the
+// Newton steps or the error. A window over a thin part in front of a
+// textured background then follows the part, not the background (OpenCV's
+// LK has no such mask). A point with under a quarter of its window in the
+// band is lost. Empty depth, a ref_mm of 0 or NaN: every pixel counts.
+struct LkSupport {
+  DepthView depth;                 // of the previous image
+  std::span<const float> ref_mm;   // one per point, or empty
+  float band_mm = 0;
+};
+
 // Tracks points from `prev` to `next` (pyramids of the same image size,
 // built with window >= params.window_px). out[i] is the position in `next`
 // (level-0 pixels, pixel centres at integers); status[i] 1 = tracked, 0 =
@@ -144,7 +157,7 @@ struct LkGuess {
 // point i starts at guess.at[i] on guess.top_level (clamped to max_level).
 void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::Point2f> in,
               std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,
-              const LkParams& params, const LkGuess& guess = {}) noexcept;
+              const LkParams& params, const LkGuess& guess = {}, const LkSupport& support = {}) noexcept;
 
 // The previous image's side of lk_track for a fixed set of points, computed
 // once: each point's window at every level (interpolated grey levels and

@@ -190,6 +190,7 @@ Tracker::Tracker(const Limits& limits)
   feat_next_.assign(nf, {});
   feat_in_.assign(nf, {});
   feat_guess_.assign(nf, {});
+  feat_ref_mm_.assign(nf, 0);
   feat_alive_.assign(nf, 0);
   lk_status_.assign(std::max(nf, nb), 0);
   lk_err_.assign(std::max(nf, nb), 0);
@@ -1106,13 +1107,36 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
       // non-finite point is skipped). The others start where their motion
       // over the last two tracked frames puts them, one level below the
       // top: the arm moves several pixels a frame, but smoothly.
+      const int p1 = processed_[static_cast<std::size_t>(n_processed - 1)];
       const int p2 = n_processed >= 2 ? processed_[static_cast<std::size_t>(n_processed - 2)] : -1;
+      // The part's windows count only the pixels at the feature's own depth
+      // in the frame tracked from (registered colour only): a forearm is
+      // narrower than the window, and the striped shirt behind it held the
+      // features in place while the arm moved away.
+      const DepthView prev_depth = static_cast<std::size_t>(p1) < frames.depths.size()
+                                       ? frames.depths[static_cast<std::size_t>(p1)]
+                                       : DepthView{};
+      const bool supported = params.part_support_band_m > 0 && frames.registration.registered && !prev_depth.empty() &&
+                             prev_depth.width == width_ && prev_depth.height == height_;
       for (std::size_t h = 0; h < n_holes_; ++h)
         for (int i = feat_start_[h]; i < feat_start_[h + 1]; ++i) {
           const auto ui = static_cast<std::size_t>(i);
           const bool tracked = feat_alive_[ui] && !hole_done_[h];
           feat_in_[ui] = tracked ? feat_prev_[ui] : cv::Point2f(kNoGuess, kNoGuess);
           feat_guess_[ui] = cv::Point2f(kNoGuess, kNoGuess);
+          feat_ref_mm_[ui] = kNoGuess;
+          if (tracked && supported) {
+            const int fx = static_cast<int>(std::lround(feat_prev_[ui].x)), fy = static_cast<int>(std::lround(feat_prev_[ui].y));
+            std::uint16_t around[9];
+            int m = 0;
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                const int x = fx + dx, y = fy + dy;
+                if (x < 0 || y < 0 || x >= width_ || y >= height_) continue;
+                if (const std::uint16_t d = prev_depth.at(x, y); d != 0) around[m++] = d;
+              }
+            if (m > 0) feat_ref_mm_[ui] = 1000.f * median_depth_m(around, m);
+          }
           if (tracked && p2 >= 0 && params.part_search_level >= 0) {
             const cv::Point2f before = feat_at_[static_cast<std::size_t>(p2) * un + ui];
             feat_guess_[ui] = feat_prev_[ui] + (feat_prev_[ui] - before);
@@ -1120,7 +1144,9 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
         }
       lk_track(pyramid_[static_cast<std::size_t>(next_slot)], pyramid_[static_cast<std::size_t>(slot)],
                {feat_in_.data(), un}, {feat_next_.data(), un}, {lk_status_.data(), un}, {lk_err_.data(), un},
-               lk_params(params), LkGuess{{feat_guess_.data(), un}, params.part_search_level});
+               lk_params(params), LkGuess{{feat_guess_.data(), un}, params.part_search_level},
+               supported ? LkSupport{prev_depth, {feat_ref_mm_.data(), un}, static_cast<float>(1000 * params.part_support_band_m)}
+                         : LkSupport{});
       for (int i = 0; i < total_feat; ++i) {
         const auto ui = static_cast<std::size_t>(i);
         const cv::Point2f q = feat_next_[ui];

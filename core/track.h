@@ -179,6 +179,9 @@ struct TrackParams {
   // the two tracked frames before puts them, from this level down; -1: from
   // where the frame before showed them, over every level.
   int part_search_level = 1;
+  // The part's LK windows count only pixels within this depth of the
+  // feature's own (registered colour); 0: every pixel.
+  double part_support_band_m = 0.05;
   double sway_min_depth_span_m = 0.02;  // AffineDepth: features spanning less depth (10th-90th %) fit no parallax
 };
 
@@ -350,6 +353,7 @@ class Tracker {
   std::vector<std::uint8_t> feat_alive_, lk_status_;
   std::vector<float> lk_err_;
   std::vector<cv::Point2f> feat_in_, feat_guess_;  // lk_track's input and guesses, per feature
+  std::vector<float> feat_ref_mm_;                 // each feature's depth in the frame tracked from
   std::vector<cv::Point2f> feat_at_;            // positions per frame: max_frames x total features
   std::vector<cv::Point2f> border_capture_, border_frame_, border_guess_, fit_src_, fit_dst_;
   std::vector<float> border_z_, fit_z_;  // capture depth (m) of each border feature, of each pair fitted

@@ -357,6 +357,62 @@ TEST(LkFlow, TemplatesFromANearGuessFindALargeShiftOnLevelZeroAsThePyramidDoes) 
                                                           "the test does not show the guess doing the work";
 }
 
+// A plain sleeve in front of a patterned shirt: a bar 8 px high (depth 1.5
+// m), of less contrast than the textured background (2.0 m) that stays put
+// while the bar moves by (4, 2). The 21-px window is mostly background, so
+// plain LK stays with the background; counting only the pixels at the
+// point's own depth follows the bar (the tracker's part features, LkSupport).
+TEST(LkFlow, ASupportAtThePointsDepthFollowsAThinBarOverAStaticBackground) {
+  constexpr int kBarY0 = 116, kBarY1 = 124;  // rows [y0, y1) in the previous image
+  constexpr double tx = 4, ty = 2;
+  // Along the bar an aperiodic wave (its local period 8-20 px), across it a weaker one.
+  auto bar = [](double x, double y) { return 128 + 18 * std::sin(x / 2.1 + 1.3 * std::sin(x / 6.3)) + 8 * std::sin(0.9 * y + x / 4.7); };
+  Grey a(320, 240), b(320, 240);
+  std::vector<std::uint16_t> depth(320 * 240, 2000);
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 320; ++x) {
+      const bool on_a = y >= kBarY0 && y < kBarY1, on_b = y - ty >= kBarY0 && y - ty < kBarY1;
+      a.at(x, y) = grey_level(on_a ? bar(x, y) : texture(x, y));
+      b.at(x, y) = grey_level(on_b ? bar(x - tx, y - ty) : texture(x, y));
+      if (on_a) depth[static_cast<std::size_t>(y * 320 + x)] = 1500;
+    }
+  LkPyramid pa(kLimits), pb(kLimits);
+  ASSERT_TRUE(pa.build(a.view(), {&kWhole, 1}, 3, 21).has_value());
+  ASSERT_TRUE(pb.build(b.view(), {&kWhole, 1}, 3, 21).has_value());
+  std::vector<cv::Point2f> pts;
+  for (int x = 50; x <= 250; x += 20) pts.emplace_back(static_cast<float>(x), 0.5f * (kBarY0 + kBarY1 - 1));
+  const std::size_t n = pts.size();
+  const std::vector<float> ref(n, 1500.f);
+  const DepthView dv{depth.data(), 320, 240, 320 * 2};
+  std::vector<cv::Point2f> plain(n), held(n);
+  std::vector<std::uint8_t> sp(n), sh(n);
+  std::vector<float> ep(n), eh(n);
+  lk_track(pa, pb, pts, plain, sp, ep, LkParams{});
+  lk_track(pa, pb, pts, held, sh, eh, LkParams{}, LkGuess{}, LkSupport{dv, ref, 50.f});
+  int followed = 0, plain_followed = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double e = std::hypot(held[i].x - (pts[i].x + tx), held[i].y - (pts[i].y + ty));
+    EXPECT_TRUE(sh[i] && e < 0.3) << "point " << i << " at (" << pts[i].x << ", " << pts[i].y << "): status "
+                                  << int{sh[i]} << ", ended at (" << held[i].x << ", " << held[i].y << ")";
+    followed += sh[i] && e < 0.3;
+    plain_followed += sp[i] && std::hypot(plain[i].x - (pts[i].x + tx), plain[i].y - (pts[i].y + ty)) < 1.0;
+  }
+  std::printf("thin bar: %d of %zu points follow it with the support, %d without\n", followed, n, plain_followed);
+  EXPECT_EQ(followed, static_cast<int>(n));
+  EXPECT_LT(plain_followed, static_cast<int>(n) / 3)
+      << "plain LK follows the bar too: the scene does not show what the support does";
+  // A support with no depth, or a point without a reference depth, is plain LK bit for bit.
+  std::vector<cv::Point2f> none(n);
+  std::vector<std::uint8_t> sn(n);
+  std::vector<float> en(n);
+  const std::vector<float> no_ref(n, std::nanf(""));
+  lk_track(pa, pb, pts, none, sn, en, LkParams{}, LkGuess{}, LkSupport{dv, no_ref, 50.f});
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_EQ(sn[i], sp[i]) << "point " << i;
+    EXPECT_EQ(std::memcmp(&none[i], &plain[i], sizeof(cv::Point2f)), 0) << "point " << i;
+  }
+}
+
 // A checkerboard of 8-px squares over the whole image, grey 140 +- contrast / 2
 // (200 left of x = 80, `contrast_right` right of it); its inner corners sit
 // between pixels at (8i - 0.5, 8j - 0.5), i = 1..19, j = 1..14.
