@@ -427,6 +427,8 @@ Window prepare_window(const LkPyramid& prev, int level, int win, double px, doub
   interpolate_derivative(scratch.dx, stride, count, at.wt, gx);
   interpolate_derivative(scratch.dy, stride, count, at.wt, gy);
   if (support.active() && keep) {
+    // Each value's level-0 pixel (the centre of its 2^level block): the
+    // depth is only at level 0.
     const int half = (1 << level) >> 1;
     int kept = 0;
     for (int r = 0; r < win; ++r)
@@ -488,6 +490,14 @@ struct SearchStart {
   double x = 0, y = 0;
   int level = 0;
 };
+
+// A point's start: its guess (on the guess's level) where one is given and
+// finite, else the point itself on the top level.
+SearchStart search_start(double px, double py, int max_level, const LkGuess& guess, std::size_t i) noexcept {
+  if (i < guess.at.size() && std::isfinite(guess.at[i].x) && std::isfinite(guess.at[i].y))
+    return {guess.at[i].x, guess.at[i].y, clampi(guess.top_level, 0, max_level)};
+  return {px, py, max_level};
+}
 
 // One point, coarse to fine from `start`. `window(level)` gives the previous
 // image's window at that level (prepared now, or earlier by LkTemplates). On
@@ -560,11 +570,8 @@ void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::
     out[i] = in[i];
     const double px = in[i].x, py = in[i].y;
     if (!usable || !std::isfinite(px) || !std::isfinite(py)) continue;
-    SearchStart start{px, py, max_level};
-    if (i < guess.at.size() && std::isfinite(guess.at[i].x) && std::isfinite(guess.at[i].y))
-      start = {guess.at[i].x, guess.at[i].y, clampi(guess.top_level, 0, max_level)};
     track_point(
-        next, win, start, params,
+        next, win, search_start(px, py, max_level, guess, i), params,
         [&](int level, WindowValues& v) {
           SupportAt at;
           if (i < support.ref_mm.size() && std::isfinite(support.ref_mm[i]))
@@ -633,11 +640,8 @@ void lk_track(const LkTemplates& from, std::size_t first, const LkPyramid& next,
     out[k] = from.points_[i];
     const double px = from.points_[i].x, py = from.points_[i].y;
     if (!usable || !std::isfinite(px) || !std::isfinite(py)) continue;
-    SearchStart start{px, py, max_level};
-    if (k < guess.at.size() && std::isfinite(guess.at[k].x) && std::isfinite(guess.at[k].y))
-      start = {guess.at[k].x, guess.at[k].y, clampi(guess.top_level, 0, max_level)};
     track_point(
-        next, win, start, params,
+        next, win, search_start(px, py, max_level, guess, k), params,
         [&](int level, WindowValues& v) {
           if (i < from.cached_) {
             const std::size_t w = i * (kLevelCap + 1) + static_cast<std::size_t>(level);

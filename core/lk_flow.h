@@ -139,8 +139,10 @@ struct LkGuess {
 // point's own ref_mm[i]; the others add nothing to the structure tensor, the
 // Newton steps or the error. A window over a thin part in front of a
 // textured background then follows the part, not the background (OpenCV's
-// LK has no such mask). A point with under a quarter of its window in the
-// band is lost. Empty depth, a ref_mm of 0 or NaN: every pixel counts.
+// LK has no such mask). A level where under a quarter of the point's window
+// lies in the band is skipped (the finer levels go on from the estimate);
+// on level 0 the point is then lost. Empty depth, a ref_mm of 0 or NaN:
+// every pixel counts.
 struct LkSupport {
   DepthView depth;                 // of the previous image
   std::span<const float> ref_mm;   // one per point, or empty
@@ -152,8 +154,9 @@ struct LkSupport {
 // (level-0 pixels, pixel centres at integers); status[i] 1 = tracked, 0 =
 // lost: the window left the image or the built areas, its texture is flat
 // (min eigenvalue below the threshold) or the result is outside the image.
-// err[i] = mean absolute grey difference over the final window (0..255).
-// Sizes: out, status, err >= in.size(). Allocates nothing. With a guess,
+// err[i] = mean absolute grey difference over the final window (0..255; over
+// its supported pixels with a support). Sizes: out, status, err >=
+// in.size(). Allocates nothing. With a guess,
 // point i starts at guess.at[i] on guess.top_level (clamped to max_level).
 void lk_track(const LkPyramid& prev, const LkPyramid& next, std::span<const cv::Point2f> in,
               std::span<cv::Point2f> out, std::span<std::uint8_t> status, std::span<float> err,

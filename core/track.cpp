@@ -126,6 +126,18 @@ float median_depth_m(std::uint16_t* d_mm, int n) {
   return static_cast<float>(d_mm[n / 2]) / 1000.f;
 }
 
+// The median (mm) of the measured depths in the 3x3 around pixel p; NaN
+// where none is measured.
+float median_depth_around_mm(DepthView depth, cv::Point2f p) {
+  const int px = static_cast<int>(std::lround(p.x)), py = static_cast<int>(std::lround(p.y));
+  std::uint16_t around[9];
+  int m = 0;
+  for (int y = std::max(0, py - 1); y <= std::min(depth.height - 1, py + 1); ++y)
+    for (int x = std::max(0, px - 1); x <= std::min(depth.width - 1, px + 1); ++x)
+      if (const std::uint16_t d = depth.at(x, y); d != 0) around[m++] = d;
+  return m > 0 ? 1000.f * median_depth_m(around, m) : kNoGuess;
+}
+
 void ensure_kernel(cv::Mat& kernel, int& size_now, int radius) {
   if (size_now == radius) return;
   kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
@@ -635,6 +647,33 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
   return {};
 }
 
+LkSupport Tracker::prepare_part_search(const FrameSequence& frames, int n_processed, const TrackParams& params) {
+  const std::size_t un = static_cast<std::size_t>(feat_start_[n_holes_]);
+  // The frames tracked last (the one tracked from) and before it.
+  const int p1 = processed_[static_cast<std::size_t>(n_processed - 1)];
+  const int p2 = n_processed >= 2 ? processed_[static_cast<std::size_t>(n_processed - 2)] : -1;
+  // The windows count only the pixels at the feature's own depth in the
+  // frame tracked from (registered colour only): a forearm is narrower than
+  // the window, and the striped shirt behind it, of more contrast, held the
+  // features in place while the arm moved away.
+  const DepthView depth =
+      static_cast<std::size_t>(p1) < frames.depths.size() ? frames.depths[static_cast<std::size_t>(p1)] : DepthView{};
+  const bool supported = params.part_support_band_m > 0 && frames.registration.registered && !depth.empty() &&
+                         depth.width == width_ && depth.height == height_;
+  for (std::size_t h = 0; h < n_holes_; ++h)
+    for (int i = feat_start_[h]; i < feat_start_[h + 1]; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      const bool tracked = feat_alive_[ui] && !hole_done_[h];
+      feat_in_[ui] = tracked ? feat_prev_[ui] : cv::Point2f(kNoGuess, kNoGuess);
+      feat_ref_mm_[ui] = tracked && supported ? median_depth_around_mm(depth, feat_prev_[ui]) : kNoGuess;
+      feat_guess_[ui] = cv::Point2f(kNoGuess, kNoGuess);
+      if (tracked && p2 >= 0 && params.part_search_level >= 0)
+        feat_guess_[ui] = feat_prev_[ui] + (feat_prev_[ui] - feat_at_[static_cast<std::size_t>(p2) * un + ui]);
+    }
+  if (!supported) return {};
+  return LkSupport{depth, {feat_ref_mm_.data(), un}, static_cast<float>(1000 * params.part_support_band_m)};
+}
+
 bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& params) {
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   const std::size_t mi = k * max_frames_ + static_cast<std::size_t>(frame);
@@ -1103,50 +1142,10 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     ++stats.frames_tracked;
     if (total_feat > 0) {
       const std::size_t un = static_cast<std::size_t>(total_feat);
-      // Lost features and those of finished holes are not tracked (a
-      // non-finite point is skipped). The others start where their motion
-      // over the last two tracked frames puts them, one level below the
-      // top: the arm moves several pixels a frame, but smoothly.
-      const int p1 = processed_[static_cast<std::size_t>(n_processed - 1)];
-      const int p2 = n_processed >= 2 ? processed_[static_cast<std::size_t>(n_processed - 2)] : -1;
-      // The part's windows count only the pixels at the feature's own depth
-      // in the frame tracked from (registered colour only): a forearm is
-      // narrower than the window, and the striped shirt behind it held the
-      // features in place while the arm moved away.
-      const DepthView prev_depth = static_cast<std::size_t>(p1) < frames.depths.size()
-                                       ? frames.depths[static_cast<std::size_t>(p1)]
-                                       : DepthView{};
-      const bool supported = params.part_support_band_m > 0 && frames.registration.registered && !prev_depth.empty() &&
-                             prev_depth.width == width_ && prev_depth.height == height_;
-      for (std::size_t h = 0; h < n_holes_; ++h)
-        for (int i = feat_start_[h]; i < feat_start_[h + 1]; ++i) {
-          const auto ui = static_cast<std::size_t>(i);
-          const bool tracked = feat_alive_[ui] && !hole_done_[h];
-          feat_in_[ui] = tracked ? feat_prev_[ui] : cv::Point2f(kNoGuess, kNoGuess);
-          feat_guess_[ui] = cv::Point2f(kNoGuess, kNoGuess);
-          feat_ref_mm_[ui] = kNoGuess;
-          if (tracked && supported) {
-            const int fx = static_cast<int>(std::lround(feat_prev_[ui].x)), fy = static_cast<int>(std::lround(feat_prev_[ui].y));
-            std::uint16_t around[9];
-            int m = 0;
-            for (int dy = -1; dy <= 1; ++dy)
-              for (int dx = -1; dx <= 1; ++dx) {
-                const int x = fx + dx, y = fy + dy;
-                if (x < 0 || y < 0 || x >= width_ || y >= height_) continue;
-                if (const std::uint16_t d = prev_depth.at(x, y); d != 0) around[m++] = d;
-              }
-            if (m > 0) feat_ref_mm_[ui] = 1000.f * median_depth_m(around, m);
-          }
-          if (tracked && p2 >= 0 && params.part_search_level >= 0) {
-            const cv::Point2f before = feat_at_[static_cast<std::size_t>(p2) * un + ui];
-            feat_guess_[ui] = feat_prev_[ui] + (feat_prev_[ui] - before);
-          }
-        }
+      const LkSupport support = prepare_part_search(frames, n_processed, params);
       lk_track(pyramid_[static_cast<std::size_t>(next_slot)], pyramid_[static_cast<std::size_t>(slot)],
                {feat_in_.data(), un}, {feat_next_.data(), un}, {lk_status_.data(), un}, {lk_err_.data(), un},
-               lk_params(params), LkGuess{{feat_guess_.data(), un}, params.part_search_level},
-               supported ? LkSupport{prev_depth, {feat_ref_mm_.data(), un}, static_cast<float>(1000 * params.part_support_band_m)}
-                         : LkSupport{});
+               lk_params(params), LkGuess{{feat_guess_.data(), un}, params.part_search_level}, support);
       for (int i = 0; i < total_feat; ++i) {
         const auto ui = static_cast<std::size_t>(i);
         const cv::Point2f q = feat_next_[ui];

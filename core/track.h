@@ -275,6 +275,14 @@ class Tracker {
   Result<void> pick_features(const Mesh& mesh, const TrackParams& params);
   int build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, const TrackParams& params);
   bool build_pyramid(const ColorView& color, int slot, bool frame_features, const TrackParams& params);
+  // The occluding parts' LK inputs for the next frame (feat_in_, feat_guess_,
+  // feat_ref_mm_), given the n_processed frames tracked so far: lost
+  // features and those of finished holes are not tracked (a non-finite point
+  // is skipped); the others start where their motion over the two tracked
+  // frames before puts them (TrackParams::part_search_level) and count only
+  // the window pixels near their own depth (part_support_band_m). Returns
+  // the support for lk_track (empty: every pixel counts).
+  LkSupport prepare_part_search(const FrameSequence& frames, int n_processed, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
   // Where capture-frame colour pixel (cu, cv_) at z_m (metres) lies in a frame
