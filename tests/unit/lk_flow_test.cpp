@@ -299,8 +299,8 @@ TEST(LkFlow, TemplatesTrackAsLkTrackDoesBitForBitKeptOrNot) {
   EXPECT_GT(tracked, 3 * 20) << "most points must track for the comparison to mean something";
 }
 
-// Sway compensation searches each border feature from where the frame before
-// showed it, on level 0 only: near the answer that finds what the full
+// Sway compensation searches each border feature from where the next later
+// frame showed it, on level 0 only: near the answer that finds what the full
 // pyramid finds from the point itself, and the guess is what does it (level 0
 // from the point itself cannot reach a shift of 30 px). The occluding part's
 // features take guesses through the plain lk_track the same way.
@@ -401,7 +401,7 @@ TEST(LkFlow, ASupportAtThePointsDepthFollowsAThinBarOverAStaticBackground) {
   EXPECT_EQ(followed, static_cast<int>(n));
   EXPECT_LT(plain_followed, static_cast<int>(n) / 3)
       << "plain LK follows the bar too: the scene does not show what the support does";
-  // A support with no depth, or a point without a reference depth, is plain LK bit for bit.
+  // Points without a reference depth: plain LK bit for bit.
   std::vector<cv::Point2f> none(n);
   std::vector<std::uint8_t> sn(n);
   std::vector<float> en(n);
