@@ -442,8 +442,6 @@ Window prepare_window(const LkPyramid& prev, int level, int win, double px, doub
         kept += keep[o] && c < win;
       }
     if (kept < win * win / 4) return tw;  // too little of the window on the point's surface
-  } else if (keep) {
-    std::fill_n(keep, count, std::uint8_t{1});
   }
   std::int64_t a11 = 0, a12 = 0, a22 = 0;
   tensor_sums(gx, gy, count, a11, a12, a22);

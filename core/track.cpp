@@ -206,7 +206,7 @@ Tracker::Tracker(const Limits& limits)
   feat_alive_.assign(nf, 0);
   lk_status_.assign(std::max(nf, nb), 0);
   lk_err_.assign(std::max(nf, nb), 0);
-  feat_at_.assign(nf * max_frames_, {});
+  feat_before_.assign(nf, {});
   border_capture_.assign(nb, {});
   border_frame_.assign(nb, {});
   border_guess_.assign(nb, {});
@@ -649,9 +649,10 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
 
 LkSupport Tracker::prepare_part_search(const FrameSequence& frames, int n_processed, const TrackParams& params) {
   const std::size_t un = static_cast<std::size_t>(feat_start_[n_holes_]);
-  // The frames tracked last (the one tracked from) and before it.
+  // The frame tracked last (the one tracked from); feat_before_ holds the
+  // one before it once two are tracked.
   const int p1 = processed_[static_cast<std::size_t>(n_processed - 1)];
-  const int p2 = n_processed >= 2 ? processed_[static_cast<std::size_t>(n_processed - 2)] : -1;
+  const bool two_tracked = n_processed >= 2;
   // The windows count only the pixels at the feature's own depth in the
   // frame tracked from (registered colour only): a forearm is narrower than
   // the window, and the striped shirt behind it, of more contrast, held the
@@ -667,8 +668,8 @@ LkSupport Tracker::prepare_part_search(const FrameSequence& frames, int n_proces
       feat_in_[ui] = tracked ? feat_prev_[ui] : cv::Point2f(kNoGuess, kNoGuess);
       feat_ref_mm_[ui] = tracked && supported ? median_depth_around_mm(depth, feat_prev_[ui]) : kNoGuess;
       feat_guess_[ui] = cv::Point2f(kNoGuess, kNoGuess);
-      if (tracked && p2 >= 0 && params.part_search_level >= 0)
-        feat_guess_[ui] = feat_prev_[ui] + (feat_prev_[ui] - feat_at_[static_cast<std::size_t>(p2) * un + ui]);
+      if (tracked && two_tracked && params.part_search_level >= 0)
+        feat_guess_[ui] = feat_prev_[ui] + (feat_prev_[ui] - feat_before_[ui]);
     }
   if (!supported) return {};
   return LkSupport{depth, {feat_ref_mm_.data(), un}, static_cast<float>(1000 * params.part_support_band_m)};
@@ -700,11 +701,10 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
   cv::Rect tracked;
   for (int i = 0; i < n; ++i) {
     const cv::Point2f q = border_frame_[static_cast<std::size_t>(b + i)];
-    border_guess_[static_cast<std::size_t>(b + i)] = cv::Point2f(kNoGuess, kNoGuess);
-    if (!lk_status_[static_cast<std::size_t>(i)] || lk_err_[static_cast<std::size_t>(i)] > params.max_track_error ||
-        q.x < 0 || q.y < 0 || q.x >= static_cast<float>(width_) || q.y >= static_cast<float>(height_))
-      continue;
-    border_guess_[static_cast<std::size_t>(b + i)] = q;
+    const bool found = lk_status_[static_cast<std::size_t>(i)] && lk_err_[static_cast<std::size_t>(i)] <= params.max_track_error &&
+                       q.x >= 0 && q.y >= 0 && q.x < static_cast<float>(width_) && q.y < static_cast<float>(height_);
+    border_guess_[static_cast<std::size_t>(b + i)] = found ? q : cv::Point2f(kNoGuess, kNoGuess);
+    if (!found) continue;
     fit_src_[static_cast<std::size_t>(m)] = border_capture_[static_cast<std::size_t>(b + i)];
     fit_dst_[static_cast<std::size_t>(m)] = q;
     fit_z_[static_cast<std::size_t>(m)] = border_z_[static_cast<std::size_t>(b + i)];
@@ -1120,7 +1120,6 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     hole_f_[k * max_frames_ + static_cast<std::size_t>(c)] = f;
   }
   std::copy_n(feat_capture_.begin(), total_feat, feat_prev_.begin());
-  std::copy_n(feat_capture_.begin(), total_feat, feat_at_.begin() + static_cast<std::ptrdiff_t>(c) * total_feat);
 
   for (std::size_t h = 0; h < n_holes_; ++h) {
     stable_[h] = 0;
@@ -1153,8 +1152,8 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
             q.x >= static_cast<float>(width_) || q.y >= static_cast<float>(height_))
           feat_alive_[ui] = 0;
       }
+      std::copy_n(feat_prev_.begin(), total_feat, feat_before_.begin());
       std::copy_n(feat_next_.begin(), total_feat, feat_prev_.begin());
-      std::copy_n(feat_next_.begin(), total_feat, feat_at_.begin() + static_cast<std::ptrdiff_t>(k) * total_feat);
     }
     processed_[static_cast<std::size_t>(n_processed++)] = k;
     const DepthView depth = static_cast<std::size_t>(k) < frames.depths.size() ? frames.depths[static_cast<std::size_t>(k)]

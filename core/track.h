@@ -362,7 +362,7 @@ class Tracker {
   std::vector<float> lk_err_;
   std::vector<cv::Point2f> feat_in_, feat_guess_;  // lk_track's input and guesses, per feature
   std::vector<float> feat_ref_mm_;                 // each feature's depth in the frame tracked from
-  std::vector<cv::Point2f> feat_at_;            // positions per frame: max_frames x total features
+  std::vector<cv::Point2f> feat_before_;        // positions in the tracked frame before feat_prev_'s
   std::vector<cv::Point2f> border_capture_, border_frame_, border_guess_, fit_src_, fit_dst_;
   std::vector<float> border_z_, fit_z_;  // capture depth (m) of each border feature, of each pair fitted
   std::vector<cv::Point2f> corners_;
