@@ -167,6 +167,7 @@ Tracker::Tracker(const Limits& limits)
   part_buf_.create(h, w, CV_8U);
   region_buf_.create(h, w, CV_8U);
   src_map_buf_.create(h, w, CV_16S);
+  seen_first_buf_.create(h, w, CV_16S);
   zhid_buf_.create(h, w, CV_32F);
   stamp_buf_.create(h, w, CV_32S);
   region_roi_.assign(max_holes_, cv::Rect());
@@ -177,6 +178,7 @@ Tracker::Tracker(const Limits& limits)
   grey_rois_.assign(max_holes_, cv::Rect());
   border_box_.assign(max_holes_, cv::Rect());
   face_frame_.assign(max_faces_, kVisible);
+  face_first_.assign(max_faces_, kVisible);
   vpx_.assign(max_vertices_, OpenMesh::Vec2f(0, 0));
   vok_.assign(max_vertices_, 0);
   vhole_.assign(max_vertices_, 0);
@@ -857,6 +859,28 @@ bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int fra
   return true;
 }
 
+namespace {
+
+// How far (px, |dx| + |dy|) from the nearest pixel centre of a frame `a`
+// maps capture-frame colour pixel (cu, cv_) at z_m (metres).
+float grid_offset(const SwayMap& a, float cu, float cv_, float z_m) noexcept {
+  float u, v;
+  a.apply(cu, cv_, z_m, u, v);
+  return std::fabs(u - std::round(u)) + std::fabs(v - std::round(v));
+}
+
+}  // namespace
+
+float Tracker::face_grid_offset(const Mesh& mesh, Mesh::FaceHandle fh, int frame, int hole) const noexcept {
+  OpenMesh::Vec3d c(0, 0, 0);
+  for (auto vh : mesh.fv_range(fh)) c += mesh.point(vh);
+  c /= 3.0;
+  float cu, cv_;
+  if (!camera_.to_color(c, cu, cv_)) return 0;
+  // Of the capture pixel there: the texels a view samples lie on its grid.
+  return grid_offset(motion(hole, frame), std::round(cu), std::round(cv_), static_cast<float>(c[2]));
+}
+
 float Tracker::depth_behind(float cu, float cv_, float z_m, const SwayMap& a, DepthView depth,
                             const TrackParams& params) const noexcept {
   float mu, mv;
@@ -873,16 +897,31 @@ int Tracker::update_region(int hole, int frame, DepthView depth, ColorView color
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   const cv::Rect r = region_roi_[k];
   const SwayMap& a = motion(hole, frame);
+  const float min_gain = static_cast<float>(params.phase_min_gain_px);
   int left = 0;
   for (int y = r.y; y < r.y + r.height; ++y) {
     const std::uint8_t* reg = region_buf_.ptr<std::uint8_t>(y);
     std::int16_t* src = src_map_buf_.ptr<std::int16_t>(y);
+    std::int16_t* first = seen_first_buf_.ptr<std::int16_t>(y);
     float* z = zhid_buf_.ptr<float>(y);
     const std::uint8_t* faces = hole_map_buf_.ptr<std::uint8_t>(y);
     for (int x = r.x; x < r.x + r.width; ++x) {
-      if (reg[x] != hole || src[x] != kUnseen) continue;
+      if (reg[x] != hole) continue;
       const float fx = static_cast<float>(x), fy = static_cast<float>(y);
       float z_seen = 0;
+      if (src[x] >= 0) {
+        // Seen already: an older frame within the window replaces the one
+        // taken when its pixel grid lies nearer the mapped point (fewer
+        // neighbours blended into the texel).
+        if (first[x] - frame <= params.phase_window_frames &&
+            grid_offset(a, fx, fy, z[x]) < grid_offset(motion(hole, src[x]), fx, fy, z[x]) - min_gain &&
+            point_seen(fx, fy, z[x], a, depth, color, params, &z_seen)) {
+          src[x] = static_cast<std::int16_t>(frame);
+          z[x] = z_seen;
+        }
+        continue;
+      }
+      if (src[x] != kUnseen) continue;
       bool seen = point_seen(fx, fy, z[x], a, depth, color, params, &z_seen);
       if (!seen && faces[x] != hole) {
         // No filled face here: z[x] is the depth of the visible body around
@@ -897,6 +936,7 @@ int Tracker::update_region(int hole, int frame, DepthView depth, ColorView color
         // needs it, and a filled patch lies 3-5 cm in front of the body where
         // it curves away at the hole's ends (0.4-0.5 px off at 13 px/m).
         src[x] = static_cast<std::int16_t>(frame);
+        first[x] = static_cast<std::int16_t>(frame);
         z[x] = z_seen;
       } else {
         ++left;
@@ -1227,9 +1267,18 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
         bool left = false;
         for (auto fh : mesh.faces()) {
           if (mesh.data(fh).hole != hole) continue;
-          std::int16_t& ff = face_frame_[static_cast<std::size_t>(fh.idx())];
+          const auto fi = static_cast<std::size_t>(fh.idx());
+          std::int16_t& ff = face_frame_[fi];
+          if (ff >= 0) {
+            // As update_region() does for its pixels.
+            if (face_first_[fi] - k <= params.phase_window_frames &&
+                face_grid_offset(mesh, fh, k, hole) < face_grid_offset(mesh, fh, ff, hole) - static_cast<float>(params.phase_min_gain_px) &&
+                face_seen(mesh, fh, hole, k, depth, color, params))
+              ff = static_cast<std::int16_t>(k);
+            continue;
+          }
           if (ff != kUnseen) continue;
-          if (face_seen(mesh, fh, hole, k, depth, color, params)) ff = static_cast<std::int16_t>(k);
+          if (face_seen(mesh, fh, hole, k, depth, color, params)) ff = face_first_[fi] = static_cast<std::int16_t>(k);
           else left = true;
         }
         // Region pixels no frame from k on has seen: those frame k hides

@@ -167,6 +167,14 @@ struct TrackParams {
   int onset_min_px = 20;
   int overlap_radius_px = 6;            // the part around each tracked feature, for the onset
   int stable_frames = 4;
+  // Visibility: a frame mapped half a pixel off its grid gives texels that
+  // blend neighbouring pixels (the viewer samples bilinearly), which on a
+  // fine check turns a stripe's edge into the colour of neither side. Of the
+  // frames that saw a pixel (or face) up to phase_window_frames older than
+  // the latest, the one whose grid lies nearest the mapped point is taken,
+  // where nearer by phase_min_gain_px (|dx| + |dy|); 0 frames: the latest.
+  int phase_window_frames = 4;
+  double phase_min_gain_px = 0.1;
   bool compensate_sway = true;          // map recovered UVs through the body's motion
   SwayModel sway_model = SwayModel::AffineDepth;  // measured best (same test)
   int min_sway_features = 6;            // below: median translation; below 3: identity
@@ -285,6 +293,9 @@ class Tracker {
   LkSupport prepare_part_search(const FrameSequence& frames, int n_processed, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
+  // How far from frame `frame`'s nearest pixel centre the capture pixel at
+  // the face's centroid maps (px, |dx| + |dy|); 0 where it does not project.
+  float face_grid_offset(const Mesh& mesh, Mesh::FaceHandle fh, int frame, int hole) const noexcept;
   // Where capture-frame colour pixel (cu, cv_) at z_m (metres) lies in a frame
   // mapped by `a`: that frame's colour pixel (mu, mv) and depth pixel (px, py).
   void frame_pixel(float cu, float cv_, double z_m, const SwayMap& a, float& mu, float& mv, int& px,
@@ -338,6 +349,7 @@ class Tracker {
   // Mesh data.
   std::size_t n_faces_ = 0, n_vertices_ = 0, n_holes_ = 0;
   std::vector<std::int16_t> face_frame_;
+  std::vector<std::int16_t> face_first_;        // Visibility: the latest frame that saw each face
   std::vector<OpenMesh::Vec2f> vpx_;
   std::vector<std::uint8_t> vok_;            // projection valid
   std::vector<std::uint16_t> vhole_;         // hole of the first hidden face using the vertex
@@ -374,6 +386,7 @@ class Tracker {
   // Hidden regions per capture pixel: hole id (0 = none), source frame (-1 /
   // -2 as face_frame()), hidden depth (metres).
   cv::Mat region_buf_, src_map_buf_, zhid_buf_;
+  cv::Mat seen_first_buf_;  // Visibility: the latest frame that saw each region pixel (CV_16S)
   cv::Mat stamp_buf_;                      // part_overlap(): pixel already counted for (frame, hole)
   std::vector<cv::Rect> region_roi_;
   bool regions_ready_ = false;

@@ -34,6 +34,11 @@ struct SceneLook {
   // has no hidden face there (the surface behind the part only).
   int recess_x0 = 0, recess_x1 = 0;
   std::uint16_t recess_mm = 2000;
+  // The body drifts this much further per frame (px, toward +x in later
+  // frames; 0 in the capture frame), its colour averaged over each pixel's
+  // width as a camera sees it: a fraction of a pixel puts the check's edges
+  // between pixel centres.
+  double body_drift_px = 0;
 };
 
 MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px, const SceneLook& look = {});

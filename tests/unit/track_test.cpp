@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "core/texture.h"
@@ -32,10 +33,17 @@ MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px, const SceneL
       for (int x = 0; x < kW; ++x) {
         Bgr8 c{20, 20, 20};
         std::uint16_t d = 0;
-        const int bx = x - drift;  // body coordinates
+        const double sub = look.body_drift_px * (k - capture);
+        const int bx = static_cast<int>(std::lround(x - drift - sub));  // body coordinates
         if (bx >= kBodyX0 && y >= 10 && y < kH - 10) {
-          const bool odd = ((bx / 6) + (y / 6)) % 2;
-          c = odd ? Bgr8{40, 160, 220} : Bgr8{200, 90, 30};
+          // Eight samples across the pixel's width.
+          int odd = 0;
+          for (int i = 0; i < 8; ++i) {
+            const int sx = static_cast<int>(std::floor(x - drift - sub - 0.5 + (i + 0.5) / 8));
+            odd += ((sx / 6) + (y / 6)) % 2;
+          }
+          const auto mix = [odd](int a, int b) { return static_cast<std::uint8_t>((a * odd + b * (8 - odd) + 4) / 8); };
+          c = Bgr8{mix(40, 200), mix(160, 90), mix(220, 30)};
           d = 2000;
           if (bx >= look.recess_x0 && bx < look.recess_x1 && y >= kBarY0 && y < kBarY0 + kBarH) d = look.recess_mm;
         }
@@ -162,6 +170,38 @@ TEST(Track, VisibilityGivesEveryHiddenFaceAFrameWhereTheBarIsElsewhere) {
       EXPECT_FALSE(bar_covers(k, x, 0, 6, 12)) << "face at column " << x << " given frame " << k << " where the bar covers it";
     }
   }
+}
+
+// The body drifts half a pixel per frame: every other frame has the check's
+// edges half-way between its pixels, and a texel sampled there blends both
+// sides. Of the frames that saw a face, the one on the grid is taken.
+TEST(Track, VisibilityTakesTheFrameOnThePixelGridOfThoseThatSawAFace) {
+  test_scene::SceneLook look;
+  look.body_drift_px = 0.5;
+  const auto s = make_moving_bar(12, 0, 6, look);
+  const int capture = static_cast<int>(s.color_views.size()) - 1;
+  auto half_pixel_faces = [&](int window, int& recovered) {
+    Tracker tracker(scene_limits());
+    TrackParams p;
+    p.rule = SourceRule::Visibility;
+    p.phase_window_frames = window;
+    auto stats = tracker.run(s.mesh, s.frames(), p);
+    EXPECT_TRUE(stats) << stats.error().message;
+    int half = 0;
+    recovered = 0;
+    for (auto fh : s.mesh.faces()) {
+      const int k = tracker.face_frame()[static_cast<std::size_t>(fh.idx())];
+      if (s.mesh.data(fh).hole == 0 || k < 0) continue;
+      ++recovered;
+      half += (capture - k) % 2;
+    }
+    return half;
+  };
+  int recovered = 0;
+  EXPECT_EQ(half_pixel_faces(TrackParams{}.phase_window_frames, recovered), 0);
+  EXPECT_GT(recovered, hidden_faces(s.mesh) / 2);
+  // The latest frame that saw each face, as before: half of them off the grid.
+  EXPECT_GT(half_pixel_faces(0, recovered), recovered / 4);
 }
 
 // A bar only 2 cm in front of the body passes the depth test (visible_near_m
