@@ -968,15 +968,20 @@ int Tracker::part_overlap(int hole, int frame, DepthView depth, const TrackParam
         int& st = stamp_buf_.at<int>(y, x);
         if (st == stamp) continue;
         st = stamp;
-        // The surface the part hides in the capture frame (its region).
-        // Not visible body too: the part passing in front of its own upper
-        // arm, or of the hip on its way, is no onset of this occlusion
-        // (measured: onsets 2-5 frames early with it).
+        // The body the capture frame has there: the surface the part hides
+        // (its region) or, elsewhere, the visible body at the hole's depth
+        // (the part on its way across the hip or belly). The part passing its
+        // own upper arm counts too, which puts arm-across's onset a frame
+        // (twice: two) early over 6 seeds; the region alone made it 4-5
+        // frames late on three of them, the arm reaching the body well
+        // before the surface it ends up hiding.
         const float fx = static_cast<float>(x) - a.m[2], fy = static_cast<float>(y) - a.m[5];
         const int cx = static_cast<int>(std::lround(i0 * fx + i1 * fy)), cy = static_cast<int>(std::lround(i3 * fx + i4 * fy));
         if (cx < 0 || cy < 0 || cx >= width_ || cy >= height_) continue;
+        const std::uint8_t region = region_buf_.at<std::uint8_t>(cy, cx);
         float zb = 0;
-        if (region_buf_.at<std::uint8_t>(cy, cx) == hole) zb = zhid_buf_.at<float>(cy, cx);
+        if (region == hole) zb = zhid_buf_.at<float>(cy, cx);
+        else if (region == 0 && at_body_depth(k, zvis_buf_.at<float>(cy, cx))) zb = zvis_buf_.at<float>(cy, cx);
         if (zb <= 0) continue;
         float du, dv;
         camera_.color_to_depth(static_cast<float>(x), static_cast<float>(y), zb, du, dv);
@@ -1347,6 +1352,22 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
         if (ov < params.onset_min_px) clear_before = true;
         else if (clear_before) {
           first = k;
+          break;
+        }
+      }
+      // Every feature lost while the part still lay over the body: the
+      // onset is that oldest frame or earlier, and the region count is no
+      // better a guess (the upper arm moves it): the frame it was last seen.
+      if (first < 0) {
+        bool lost = false;
+        for (int i = n_processed - 1; i >= 1; --i) {
+          const auto k = static_cast<std::size_t>(processed_[static_cast<std::size_t>(i)]);
+          const int ov = overlap_at_[h * max_frames_ + k];
+          if (ov < 0) {
+            lost = lost || left_at_[h * max_frames_ + k] >= 0;
+            continue;
+          }
+          if (lost && ov >= params.onset_min_px) first = static_cast<int>(k);
           break;
         }
       }
