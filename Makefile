@@ -6,6 +6,7 @@
 #   make test-vm    the hal tests against real kernel drivers in a QEMU guest
 #   make demo       deps + build + run the main job on the bundled default
 #   make bench      build and run the benchmarks (figures printed, nothing asserted)
+#   make texture-seeds  the texture recovery's figures over synth seeds 1-6 (tools/texture_seeds.sh)
 #   make install    install into $(DESTDIR)$(PREFIX)
 #
 # Variables: V=1 (show commands), CROSS_COMPILE=aarch64-linux-gnu- (arm64),
@@ -201,7 +202,7 @@ LINK_LIBS := $(DAEMON_LIBS) $(HAL_LIBS) $(CONFIG_LIBS) $(CORE_LIBS) -lpthread
 test-vm: $(BIN_CLI) $(BIN_DAEMON)
 bench: $(BIN_CLI) $(BIN_DAEMON)
 
-.PHONY: all deps deps-arm64 test test-vm quality demo bench clean help install check-tests \
+.PHONY: all deps deps-arm64 test test-vm quality demo bench clean help install check-tests texture-seeds \
   test-arm64 insn-arm64 deb deps-deb lint-deb test-deb
 all: $(BIN_CLI) $(BIN_DAEMON) $(TEST_UNIT) $(TEST_INTEG) $(TEST_QUALITY) $(TEST_SYSTEM) $(TEST_ORACLE) $(BENCHES) $(TEST_VM_GUEST)
 
@@ -397,8 +398,11 @@ test-deb: deps-deb lint-deb
 clean:
 	rm -rf build
 
+texture-seeds: $(BIN_CLI)
+	@BOOTHSCAN=$(BIN_CLI) tools/texture_seeds.sh -d $(BUILD)/texture-seeds
+
 help:
-	@sed -n '2,13p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '2,14p' Makefile | sed 's/^# \{0,1\}//'
 
 # ---------------------------------------------------------------- reliability: sanitizers, fuzz, soak
 #   make test                  also builds build/asan and runs the unit and integration
