@@ -854,7 +854,11 @@ bool Tracker::face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int fra
   pts[3] = c / 3.0;
   for (const auto& x : pts) {
     float cu, cv_;
-    if (!camera_.to_color(x, cu, cv_) || !point_seen(cu, cv_, x[2], a, depth, color, params)) return false;
+    if (!camera_.to_color(x, cu, cv_)) return false;
+    if (point_seen(cu, cv_, x[2], a, depth, color, params)) continue;
+    // As update_region() does for a pixel under a filled face.
+    const float z_front = depth_in_front(cu, cv_, static_cast<float>(x[2]), a, depth, params);
+    if (!(z_front > 0 && point_seen(cu, cv_, z_front, a, depth, color, params))) return false;
   }
   return true;
 }
@@ -889,6 +893,24 @@ float Tracker::depth_behind(float cu, float cv_, float z_m, const SwayMap& a, De
   if (px < 0 || py < 0 || px >= depth.width || py >= depth.height) return 0;
   const float d_m = static_cast<float>(depth.at(px, py)) / 1000.f;
   if (!(d_m > z_m + static_cast<float>(params.visible_far_m)) || d_m > z_m + static_cast<float>(params.body_band_far_m))
+    return 0;
+  return d_m;
+}
+
+float Tracker::depth_in_front(float cu, float cv_, float z_m, const SwayMap& a, DepthView depth,
+                              const TrackParams& params) const noexcept {
+  if (capture_depth_.empty()) return 0;
+  float mu, mv, du, dv;
+  int px, py;
+  frame_pixel(cu, cv_, z_m, a, mu, mv, px, py);
+  if (px < 0 || py < 0 || px >= depth.width || py >= depth.height) return 0;
+  camera_.color_to_depth(cu, cv_, z_m, du, dv);
+  const int cx = static_cast<int>(std::lround(du)), cy = static_cast<int>(std::lround(dv));
+  if (cx < 0 || cy < 0 || cx >= capture_depth_.width || cy >= capture_depth_.height) return 0;
+  const float d_m = static_cast<float>(depth.at(px, py)) / 1000.f;
+  const float part_m = static_cast<float>(capture_depth_.at(cx, cy)) / 1000.f;
+  if (!(part_m > 0) || !(d_m < z_m - static_cast<float>(params.visible_near_m)) ||
+      !(d_m > part_m + static_cast<float>(params.part_margin_m)))
     return 0;
   return d_m;
 }
@@ -930,6 +952,14 @@ int Tracker::update_region(int hole, int frame, DepthView depth, ColorView color
         // that shows a surface there, still on the person, says where it is.
         const float z_behind = depth_behind(fx, fy, z[x], a, depth, params);
         seen = z_behind > 0 && point_seen(fx, fy, z_behind, a, depth, color, params, &z_seen);
+      }
+      if (!seen && faces[x] == hole) {
+        // A filled patch can lie centimetres behind the surface it stands
+        // for (6 cm at the belly on one side-step seed): a frame showing a
+        // surface nearer than the patch, yet behind the part the capture
+        // frame has there, shows the hidden body.
+        const float z_front = depth_in_front(fx, fy, z[x], a, depth, params);
+        seen = z_front > 0 && point_seen(fx, fy, z_front, a, depth, color, params, &z_seen);
       }
       if (seen) {
         // The frame's own depth of the surface: the sway map's parallax term

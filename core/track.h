@@ -316,6 +316,12 @@ class Tracker {
   // body_band_far_m, else 0.
   float depth_behind(float cu, float cv_, float z_m, const SwayMap& a, DepthView depth,
                      const TrackParams& params) const noexcept;
+  // The depth (metres) frame `a`'s `depth` measures where capture-frame
+  // colour pixel (cu, cv_) at z_m lies, when it is nearer than z_m by more
+  // than visible_near_m yet farther than what the capture frame has in front
+  // of it there (the part) by more than part_margin_m; else 0.
+  float depth_in_front(float cu, float cv_, float z_m, const SwayMap& a, DepthView depth,
+                       const TrackParams& params) const noexcept;
   int update_region(int hole, int frame, DepthView depth, ColorView color, const TrackParams& params);
   int part_overlap(int hole, int frame, DepthView depth, const TrackParams& params);
   bool face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth, ColorView color,

@@ -39,6 +39,9 @@ struct SceneLook {
   // width as a camera sees it: a fraction of a pixel puts the check's edges
   // between pixel centres.
   double body_drift_px = 0;
+  // The depth the mesh's hidden layer (the filled patch) is lifted to; the
+  // body itself lies at 2000 mm.
+  std::uint16_t patch_mm = 2000;
 };
 
 MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px, const SceneLook& look = {});

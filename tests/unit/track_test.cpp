@@ -76,7 +76,7 @@ MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px, const SceneL
       if (d == look.bar_depth_mm) {
         s.mesh.data(vis[static_cast<std::size_t>(v * kW + u)]).occluder = 1;
         if (u >= kBodyX0 && !(u >= look.recess_x0 && u < look.recess_x1)) {
-          hid[static_cast<std::size_t>(v * kW + u)] = lift(u, v, 2.0);
+          hid[static_cast<std::size_t>(v * kW + u)] = lift(u, v, look.patch_mm / 1000.0);
           s.mesh.data(hid[static_cast<std::size_t>(v * kW + u)]).kind = VertexKind::Filled;
         }
       }
@@ -253,6 +253,30 @@ TEST(Track, RegionBehindThePartWithoutFacesIsSeenWhereItLiesDeeper) {
       EXPECT_FALSE(bar_covers(frame, x, 0, 6, 12)) << "pixel " << x << "," << y << " given frame " << frame;
     }
   EXPECT_EQ(earlier, pixels) << "pixels of the deeper surface taken from an earlier frame";
+}
+
+// A filled patch 6 cm behind the body (a fill gone wrong): the depth test
+// alone (4 cm nearer at most) would see it in no frame; earlier frames show a
+// surface nearer than the patch and well behind the bar, and that is the body.
+TEST(Track, RegionUnderAPatchTooDeepIsSeenWhereAFrameShowsTheBodyNearer) {
+  test_scene::SceneLook look;
+  look.patch_mm = 2060;
+  const auto s = make_moving_bar(12, 0, 6, look);
+  Tracker tracker(scene_limits());
+  TrackParams p;
+  p.rule = SourceRule::Visibility;
+  auto stats = tracker.run(s.mesh, s.frames(), p);
+  ASSERT_TRUE(stats) << stats.error().message;
+  EXPECT_EQ(stats->unseen_faces, 0);
+  EXPECT_EQ(stats->recovered_faces, hidden_faces(s.mesh));
+  for (auto fh : s.mesh.faces()) {
+    const int k = tracker.face_frame()[static_cast<std::size_t>(fh.idx())];
+    if (s.mesh.data(fh).hole == 0 || k < 0) continue;
+    for (auto vh : s.mesh.fv_range(fh)) {
+      const int x = static_cast<int>(s.mesh.data(vh).pixel[0]);
+      EXPECT_FALSE(bar_covers(k, x, 0, 6, 12)) << "face at column " << x << " given frame " << k << " where the bar covers it";
+    }
+  }
 }
 
 // The parallax term of the sway map needs the surface's depth; a filled patch
