@@ -149,6 +149,23 @@ bool bar_covers(int k, int x, int sway_px, int bar_step_px, int frames) {
   return ::testing::AssertionSuccess();
 }
 
+// Every hidden face of s the tracker gave a frame (12 frames, bar step 6,
+// no sway) has none of its vertices under the bar in that frame; the number
+// of such faces.
+int expect_faces_off_the_bar(const Tracker& tracker, const test_scene::MovingBar& s) {
+  int recovered = 0;
+  for (auto fh : s.mesh.faces()) {
+    const int k = tracker.face_frame()[static_cast<std::size_t>(fh.idx())];
+    if (s.mesh.data(fh).hole == 0 || k < 0) continue;
+    ++recovered;
+    for (auto vh : s.mesh.fv_range(fh)) {
+      const int x = static_cast<int>(s.mesh.data(vh).pixel[0]);
+      EXPECT_FALSE(bar_covers(k, x, 0, 6, 12)) << "face at column " << x << " given frame " << k << " where the bar covers it";
+    }
+  }
+  return recovered;
+}
+
 TEST(Track, VisibilityGivesEveryHiddenFaceAFrameWhereTheBarIsElsewhere) {
   const auto s = make_moving_bar(12, 0, 6);
   Tracker tracker(scene_limits());
@@ -158,16 +175,10 @@ TEST(Track, VisibilityGivesEveryHiddenFaceAFrameWhereTheBarIsElsewhere) {
   ASSERT_TRUE(stats) << stats.error().message;
   EXPECT_EQ(stats->unseen_faces, 0);
   EXPECT_EQ(stats->recovered_faces, hidden_faces(s.mesh));
+  EXPECT_EQ(expect_faces_off_the_bar(tracker, s), hidden_faces(s.mesh));
   for (auto fh : s.mesh.faces()) {
-    const int k = tracker.face_frame()[static_cast<std::size_t>(fh.idx())];
     if (s.mesh.data(fh).hole == 0) {
-      EXPECT_EQ(k, -1);
-      continue;
-    }
-    ASSERT_GE(k, 0);
-    for (auto vh : s.mesh.fv_range(fh)) {
-      const int x = static_cast<int>(s.mesh.data(vh).pixel[0]);
-      EXPECT_FALSE(bar_covers(k, x, 0, 6, 12)) << "face at column " << x << " given frame " << k << " where the bar covers it";
+      EXPECT_EQ(tracker.face_frame()[static_cast<std::size_t>(fh.idx())], -1);
     }
   }
 }
@@ -214,18 +225,7 @@ TEST(Track, VisibilityTakesNoFrameThatStillShowsAPlainBarJustInFrontOfTheBody) {
   const auto s = make_moving_bar(12, 0, 6, look);
   Tracker tracker(scene_limits());
   ASSERT_TRUE(run_visibility(tracker, s));
-  int recovered = 0;
-  for (auto fh : s.mesh.faces()) {
-    if (s.mesh.data(fh).hole == 0) continue;
-    const int k = tracker.face_frame()[static_cast<std::size_t>(fh.idx())];
-    if (k < 0) continue;
-    ++recovered;
-    for (auto vh : s.mesh.fv_range(fh)) {
-      const int x = static_cast<int>(s.mesh.data(vh).pixel[0]);
-      EXPECT_FALSE(bar_covers(k, x, 0, 6, 12)) << "face at column " << x << " given frame " << k << " where the bar covers it";
-    }
-  }
-  EXPECT_GT(recovered, hidden_faces(s.mesh) / 2);
+  EXPECT_GT(expect_faces_off_the_bar(tracker, s), hidden_faces(s.mesh) / 2);
 }
 
 // Behind the bar, where the mesh has no hidden face, the surface is taken at
@@ -268,15 +268,7 @@ TEST(Track, RegionUnderAPatchTooDeepIsSeenWhereAFrameShowsTheBodyNearer) {
   auto stats = tracker.run(s.mesh, s.frames(), p);
   ASSERT_TRUE(stats) << stats.error().message;
   EXPECT_EQ(stats->unseen_faces, 0);
-  EXPECT_EQ(stats->recovered_faces, hidden_faces(s.mesh));
-  for (auto fh : s.mesh.faces()) {
-    const int k = tracker.face_frame()[static_cast<std::size_t>(fh.idx())];
-    if (s.mesh.data(fh).hole == 0 || k < 0) continue;
-    for (auto vh : s.mesh.fv_range(fh)) {
-      const int x = static_cast<int>(s.mesh.data(vh).pixel[0]);
-      EXPECT_FALSE(bar_covers(k, x, 0, 6, 12)) << "face at column " << x << " given frame " << k << " where the bar covers it";
-    }
-  }
+  EXPECT_EQ(expect_faces_off_the_bar(tracker, s), hidden_faces(s.mesh));
 }
 
 // The parallax term of the sway map needs the surface's depth; a filled patch
