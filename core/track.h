@@ -29,13 +29,18 @@
 // SourceRule::Visibility (the default) where every frame has depth: a hidden
 // face is seen in frame k when frame k's depth around the projection of its
 // corners and centroid (moved by the body's motion, below) is nowhere nearer
-// than the face by visible_near_m nor farther by visible_far_m; each face
-// takes the latest frame that saw it. The same test runs per pixel over the
-// hole's region (its footprint and the surface behind its occluding part):
+// than the face by visible_near_m nor farther by visible_far_m (or, where the
+// filled patch lies too deep, shows a surface between it and the part: see
+// depth_in_front()); each face takes the latest frame that saw it, or a frame
+// up to phase_window_frames older that saw it too and whose pixel grid lies
+// nearer the mapped point. The same test runs per pixel over the hole's
+// region (its footprint and the surface behind its occluding part):
 // recovered_pixel() gives it. The onset (paper: the frame the part reaches
 // the body) is the first frame in which onset_min_px pixels around the
-// part's tracked features are nearer, by part_margin_m, than the surface the
-// part hides in the capture frame (after a frame with fewer); without tracked
+// part's tracked features are nearer, by part_margin_m, than the body the
+// capture frame has there (the surface the part hides, or visible body at
+// the hole's depth), after a frame with fewer; the oldest frame the part was
+// tracked over the body when every feature was lost there; without tracked
 // features, the earliest frame hiding onset_min_px region pixels that only
 // older frames show. SourceRule::Displacement needs no depth: the latest frame in
 // which the tracked part has moved off its own capture footprint.
