@@ -36,10 +36,11 @@ MovingBar make_moving_bar(int frames, int sway_px, int bar_step_px, const SceneL
         const double sub = look.body_drift_px * (k - capture);
         const int bx = static_cast<int>(std::lround(x - drift - sub));  // body coordinates
         if (bx >= kBodyX0 && y >= 10 && y < kH - 10) {
-          // Eight samples across the pixel's width.
+          // Eight samples across the pixel's width; without a fraction of a
+          // pixel of drift all eight fall in body column bx.
           int odd = 0;
           for (int i = 0; i < 8; ++i) {
-            const int sx = static_cast<int>(std::floor(x - drift - sub - 0.5 + (i + 0.5) / 8));
+            const int sx = static_cast<int>(std::floor(x - drift - sub + (i + 0.5) / 8));
             odd += ((sx / 6) + (y / 6)) % 2;
           }
           const auto mix = [odd](int a, int b) { return static_cast<std::uint8_t>((a * odd + b * (8 - odd) + 4) / 8); };
