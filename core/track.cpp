@@ -875,14 +875,18 @@ float grid_offset(const SwayMap& a, float cu, float cv_, float z_m) noexcept {
 
 }  // namespace
 
-float Tracker::face_grid_offset(const Mesh& mesh, Mesh::FaceHandle fh, int frame, int hole) const noexcept {
+bool Tracker::nearer_grid(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, int taken,
+                          const TrackParams& params) const noexcept {
   OpenMesh::Vec3d c(0, 0, 0);
   for (auto vh : mesh.fv_range(fh)) c += mesh.point(vh);
   c /= 3.0;
   float cu, cv_;
-  if (!camera_.to_color(c, cu, cv_)) return 0;
+  if (!camera_.to_color(c, cu, cv_)) return false;
   // Of the capture pixel there: the texels a view samples lie on its grid.
-  return grid_offset(motion(hole, frame), std::round(cu), std::round(cv_), static_cast<float>(c[2]));
+  cu = std::round(cu), cv_ = std::round(cv_);
+  const float z = static_cast<float>(c[2]);
+  return grid_offset(motion(hole, frame), cu, cv_, z) <
+         grid_offset(motion(hole, taken), cu, cv_, z) - static_cast<float>(params.phase_min_gain_px);
 }
 
 float Tracker::depth_behind(float cu, float cv_, float z_m, const SwayMap& a, DepthView depth,
@@ -1306,8 +1310,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
           std::int16_t& ff = face_frame_[fi];
           if (ff >= 0) {
             // As update_region() does for its pixels.
-            if (face_first_[fi] - k <= params.phase_window_frames &&
-                face_grid_offset(mesh, fh, k, hole) < face_grid_offset(mesh, fh, ff, hole) - static_cast<float>(params.phase_min_gain_px) &&
+            if (face_first_[fi] - k <= params.phase_window_frames && nearer_grid(mesh, fh, hole, k, ff, params) &&
                 face_seen(mesh, fh, hole, k, depth, color, params))
               ff = static_cast<std::int16_t>(k);
             continue;

@@ -298,9 +298,11 @@ class Tracker {
   LkSupport prepare_part_search(const FrameSequence& frames, int n_processed, const TrackParams& params);
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
-  // How far from frame `frame`'s nearest pixel centre the capture pixel at
-  // the face's centroid maps (px, |dx| + |dy|); 0 where it does not project.
-  float face_grid_offset(const Mesh& mesh, Mesh::FaceHandle fh, int frame, int hole) const noexcept;
+  // Whether the capture pixel at the face's centroid maps nearer a pixel
+  // centre (|dx| + |dy|) in frame `frame` than in frame `taken`, by
+  // phase_min_gain_px; false where the face does not project.
+  bool nearer_grid(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, int taken,
+                   const TrackParams& params) const noexcept;
   // Where capture-frame colour pixel (cu, cv_) at z_m (metres) lies in a frame
   // mapped by `a`: that frame's colour pixel (mu, mv) and depth pixel (px, py).
   void frame_pixel(float cu, float cv_, double z_m, const SwayMap& a, float& mu, float& mv, int& px,

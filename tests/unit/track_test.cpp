@@ -141,12 +141,14 @@ bool bar_covers(int k, int x, int sway_px, int bar_step_px, int frames) {
   return x + drift >= bx0 && x + drift < bx0 + test_scene::kBarW;
 }
 
-// Runs the Visibility rule over scene s.
-::testing::AssertionResult run_visibility(Tracker& tracker, const test_scene::MovingBar& s) {
+// Runs the Visibility rule over scene s; its stats into *out when given.
+::testing::AssertionResult run_visibility(Tracker& tracker, const test_scene::MovingBar& s,
+                                          TrackStats* out = nullptr) {
   TrackParams p;
   p.rule = SourceRule::Visibility;
   auto stats = tracker.run(s.mesh, s.frames(), p);
   if (!stats) return ::testing::AssertionFailure() << stats.error().message;
+  if (out) *out = *stats;
   return ::testing::AssertionSuccess();
 }
 
@@ -170,12 +172,10 @@ int expect_faces_off_the_bar(const Tracker& tracker, const test_scene::MovingBar
 TEST(Track, VisibilityGivesEveryHiddenFaceAFrameWhereTheBarIsElsewhere) {
   const auto s = make_moving_bar(12, 0, 6);
   Tracker tracker(scene_limits());
-  TrackParams p;
-  p.rule = SourceRule::Visibility;
-  auto stats = tracker.run(s.mesh, s.frames(), p);
-  ASSERT_TRUE(stats) << stats.error().message;
-  EXPECT_EQ(stats->unseen_faces, 0);
-  EXPECT_EQ(stats->recovered_faces, hidden_faces(s.mesh));
+  TrackStats stats;
+  ASSERT_TRUE(run_visibility(tracker, s, &stats));
+  EXPECT_EQ(stats.unseen_faces, 0);
+  EXPECT_EQ(stats.recovered_faces, hidden_faces(s.mesh));
   EXPECT_EQ(expect_faces_off_the_bar(tracker, s), hidden_faces(s.mesh));
   for (auto fh : s.mesh.faces()) {
     if (s.mesh.data(fh).hole == 0) {
@@ -264,11 +264,9 @@ TEST(Track, RegionUnderAPatchTooDeepIsSeenWhereAFrameShowsTheBodyNearer) {
   look.patch_mm = 2060;
   const auto s = make_moving_bar(12, 0, 6, look);
   Tracker tracker(scene_limits());
-  TrackParams p;
-  p.rule = SourceRule::Visibility;
-  auto stats = tracker.run(s.mesh, s.frames(), p);
-  ASSERT_TRUE(stats) << stats.error().message;
-  EXPECT_EQ(stats->unseen_faces, 0);
+  TrackStats stats;
+  ASSERT_TRUE(run_visibility(tracker, s, &stats));
+  EXPECT_EQ(stats.unseen_faces, 0);
   EXPECT_EQ(expect_faces_off_the_bar(tracker, s), hidden_faces(s.mesh));
 }
 
