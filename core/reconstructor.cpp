@@ -467,6 +467,11 @@ void Reconstructor::Impl::report_regions(const TrackStats& track, const TextureS
     r.faces_unseen = h.faces_unseen;
     r.faces_recovered = h.faces - h.faces_unseen;
     r.onset_frame = h.onset_frame;
+    r.parts = h.parts;
+    for (int p = 0; p < kMaxHoleParts; ++p) {
+      r.part_onset_frame[p] = p < h.parts ? h.part_onset(p) : -1;
+      r.part_faces[p] = p < h.parts ? h.part_face_count(p) : 0;
+    }
     r.method = track.rule_used;
     r.sway_px = h.sway_px;
     std::fill(frame_faces.begin(), frame_faces.end(), 0);

@@ -76,6 +76,12 @@ struct OcclusionRegion {
   int onset_frame = -1;     // first frame whose scouting point is on the body (-1 = not found)
   SourceRule method = SourceRule::Scout;  // the rule that chose the source frames
   float sway_px = 0;        // body motion compensated at the region's centre, source -> capture
+  // Occluding parts told apart in front of it by their motion (two crossed
+  // forearms: 2), each with its own onset and faces (HoleTrack::parts; one
+  // part: the region's own onset_frame and faces).
+  int parts = 1;
+  int part_onset_frame[kMaxHoleParts]{-1, -1};
+  int part_faces[kMaxHoleParts]{0, 0};
 };
 
 inline constexpr int kMaxReportedRegions = 16;

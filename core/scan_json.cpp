@@ -67,6 +67,17 @@ nlohmann::ordered_json occlusion_json(const TextureRecoveryStats& tex) {
     e["faces_recovered"] = r.faces_recovered;
     e["faces_unseen"] = r.faces_unseen;
     e["sway_px"] = std::round(r.sway_px * 100.f) / 100.f;
+    if (r.parts > 1) {
+      nlohmann::ordered_json parts = nlohmann::ordered_json::array();
+      for (int p = 0; p < r.parts && p < kMaxHoleParts; ++p) {
+        nlohmann::ordered_json q;
+        if (r.part_onset_frame[p] >= 0) q["onset_frame"] = r.part_onset_frame[p];
+        else q["onset_frame"] = nullptr;
+        q["faces"] = r.part_faces[p];
+        parts.push_back(std::move(q));
+      }
+      e["parts"] = std::move(parts);
+    }
     regions.push_back(std::move(e));
     if (r.faces_unseen > 0) unseen.push_back(r.region);
   }

@@ -105,14 +105,15 @@ Result<TextureReport> evaluate_scan_texture(const Mesh& mesh, const MeshTexturin
   r.hidden_px = recovered->hidden_truth_px;
   r.visible_mae = visible->visible_mae_mean;
   std::vector<int> found(truth.onset_frames.size(), -2), faces(truth.onset_frames.size(), 0);
-  for (const HoleTrack& h : track.holes()) {
-    const int o = truth_occluder_of_region(mesh, h.hole, truth);
-    if (o < 0 || static_cast<std::size_t>(o) >= found.size()) continue;
-    if (h.faces > faces[static_cast<std::size_t>(o)]) {
-      faces[static_cast<std::size_t>(o)] = h.faces;
-      found[static_cast<std::size_t>(o)] = h.onset_frame;
+  for (const HoleTrack& h : track.holes())
+    for (int p = 0; p < h.parts; ++p) {
+      const int o = truth_occluder_of_region(mesh, h.hole, truth, track.face_part(), h.parts > 1 ? p : -1);
+      if (o < 0 || static_cast<std::size_t>(o) >= found.size()) continue;
+      if (h.part_face_count(p) > faces[static_cast<std::size_t>(o)]) {
+        faces[static_cast<std::size_t>(o)] = h.part_face_count(p);
+        found[static_cast<std::size_t>(o)] = h.part_onset(p);
+      }
     }
-  }
   r.onset_worst_error = 0;
   for (std::size_t o = 0; o < found.size(); ++o) {
     if (!r.onsets.empty()) r.onsets += ' ';
@@ -125,12 +126,16 @@ Result<TextureReport> evaluate_scan_texture(const Mesh& mesh, const MeshTexturin
   return r;
 }
 
-int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth) {
+int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth,
+                             std::span<const std::uint8_t> face_part, int part) {
   const Intrinsics& k = truth.intrinsics;
   std::vector<int> votes(truth.occluder_parts.size(), 0);
   if (votes.empty() || truth.labels.empty()) return -1;
   for (auto fh : mesh.faces()) {
     if (mesh.data(fh).hole != hole) continue;
+    if (part >= 0 && (static_cast<std::size_t>(fh.idx()) >= face_part.size() ||
+                      face_part[static_cast<std::size_t>(fh.idx())] != part))
+      continue;
     OpenMesh::Vec3d c(0, 0, 0);
     for (auto vh : mesh.fv_range(fh)) c += mesh.point(vh);
     c /= 3.0;

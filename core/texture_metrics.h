@@ -73,14 +73,17 @@ Result<TextureQuality> evaluate_recovery(const Tracker& track, std::span<const C
                                          const TextureTruth& truth, const TextureMetricsParams& params = {});
 
 // The truth occluder (index into truth.occluder_parts) in front of hidden
-// region `hole` of `mesh`: the one whose parts the truth labels show at most
-// of the region's face centroids; -1 when none.
-int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth);
+// region `hole` of `mesh` (part >= 0: its faces with face_part[idx] == part,
+// as Tracker::face_part()): the one whose parts the truth labels show at
+// most of the region's face centroids; -1 when none.
+int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth,
+                             std::span<const std::uint8_t> face_part = {}, int part = -1);
 
 // Everything --evaluate prints: the visible colour error of the model
 // (evaluate_texture), the recovered region by the recovery rule
 // (evaluate_recovery), and per truth occluder the onset of its largest region
-// (track.holes(), matched by truth_occluder_of_region) against the truth's.
+// or part of one (track.holes(), matched by truth_occluder_of_region) against
+// the truth's.
 Result<TextureReport> evaluate_scan_texture(const Mesh& mesh, const MeshTexturing& texturing, const Tracker& track,
                                             std::span<const ColorView> colors, const TextureTruth& truth);
 

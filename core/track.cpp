@@ -1,6 +1,7 @@
 #include "core/track.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -71,6 +72,8 @@ void CameraModel::color_to_depth(float u, float v, double z_m, float& du, float&
 namespace {
 
 constexpr std::int16_t kVisible = -1, kUnseen = -2;
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();  // feat_track_: not tracked there
+static_assert(kMaxHoleFeatures <= kMaxSplitFeatures, "split_parts takes every feature of a hole");
 
 cv::Mat header(const cv::Mat& buf, int w, int h) { return buf(cv::Rect(0, 0, w, h)); }
 
@@ -209,6 +212,10 @@ Tracker::Tracker(const Limits& limits)
   lk_status_.assign(std::max(nf, nb), 0);
   lk_err_.assign(std::max(nf, nb), 0);
   feat_before_.assign(nf, {});
+  feat_track_.assign(nf * max_frames_, {});
+  feat_part_.assign(nf, 0);
+  part_overlap_at_.assign(max_holes_ * kMaxHoleParts * max_frames_, -1);
+  face_part_.assign(max_faces_, 0);
   border_capture_.assign(nb, {});
   border_frame_.assign(nb, {});
   border_guess_.assign(nb, {});
@@ -980,7 +987,7 @@ int Tracker::update_region(int hole, int frame, DepthView depth, ColorView color
   return left;
 }
 
-int Tracker::part_overlap(int hole, int frame, DepthView depth, const TrackParams& params) {
+int Tracker::part_overlap(int hole, int frame, DepthView depth, const TrackParams& params, int part) {
   const std::size_t k = static_cast<std::size_t>(hole - 1);
   const int b = feat_start_[k], n = feat_start_[k + 1] - b;
   // Frame pixel -> capture pixel: the inverse of the sway map.
@@ -989,12 +996,14 @@ int Tracker::part_overlap(int hole, int frame, DepthView depth, const TrackParam
   if (!(std::fabs(det) > 1e-6f)) return 0;
   const float i0 = a.m[4] / det, i1 = -a.m[1] / det, i3 = -a.m[3] / det, i4 = a.m[0] / det;
   const int r = std::max(1, params.overlap_radius_px);
-  const int stamp = frame * static_cast<int>(max_holes_) + static_cast<int>(k);
+  const int stamp = (frame * static_cast<int>(max_holes_) + static_cast<int>(k)) * (kMaxHoleParts + 1) + part + 1;
   const double margin_mm = params.part_margin_m * 1000.0;
   int count = 0;
   for (int i = 0; i < n; ++i) {
-    if (!feat_alive_[static_cast<std::size_t>(b + i)]) continue;
-    const cv::Point2f q = feat_next_[static_cast<std::size_t>(b + i)];
+    const auto ui = static_cast<std::size_t>(b + i);
+    if (part >= 0 && feat_part_[ui] != part) continue;
+    const cv::Point2f q = feat_track_[ui * max_frames_ + static_cast<std::size_t>(frame)];
+    if (!std::isfinite(q.x) || !std::isfinite(q.y)) continue;
     const int qx = static_cast<int>(std::lround(q.x)), qy = static_cast<int>(std::lround(q.y));
     for (int y = std::max(0, qy - r); y <= std::min(height_ - 1, qy + r); ++y)
       for (int x = std::max(0, qx - r); x <= std::min(width_ - 1, qx + r); ++x) {
@@ -1008,13 +1017,20 @@ int Tracker::part_overlap(int hole, int frame, DepthView depth, const TrackParam
         // own upper arm counts too, which puts arm-across's onset a frame
         // (twice: two) early over 6 seeds; the region alone made it 4-5
         // frames late on three of them, the arm reaching the body well
-        // before the surface it ends up hiding.
+        // before the surface it ends up hiding. One part of a hole of two
+        // (two crossed forearms) counts the region only where a filled face
+        // lies behind it: the part mask floods over both arms and the upper
+        // arm they reach, whose pixels beyond the footprint hide nothing and,
+        // counted, put both-arms' onsets 1-3 frames early (6 seeds: 3 of 12
+        // onsets within a frame, 10 of 12 with the footprint alone; on one
+        // arm, arm-across kept its onsets and side-step's came 2-4 frames
+        // late, so the single part keeps the whole region).
         const float fx = static_cast<float>(x) - a.m[2], fy = static_cast<float>(y) - a.m[5];
         const int cx = static_cast<int>(std::lround(i0 * fx + i1 * fy)), cy = static_cast<int>(std::lround(i3 * fx + i4 * fy));
         if (cx < 0 || cy < 0 || cx >= width_ || cy >= height_) continue;
         const std::uint8_t region = region_buf_.at<std::uint8_t>(cy, cx);
         float zb = 0;
-        if (region == hole) zb = zhid_buf_.at<float>(cy, cx);
+        if (region == hole && (part < 0 || hole_map_buf_.at<std::uint8_t>(cy, cx) == hole)) zb = zhid_buf_.at<float>(cy, cx);
         else if (region == 0 && at_body_depth(k, zvis_buf_.at<float>(cy, cx))) zb = zvis_buf_.at<float>(cy, cx);
         if (zb <= 0) continue;
         float du, dv;
@@ -1026,6 +1042,104 @@ int Tracker::part_overlap(int hole, int frame, DepthView depth, const TrackParam
       }
   }
   return count;
+}
+
+int Tracker::overlap_onset(std::size_t h, const int* overlap, int n_processed, const TrackParams& params) const noexcept {
+  int first = -1;
+  bool clear_before = false;
+  for (int i = n_processed - 1; i >= 1; --i) {
+    const int k = processed_[static_cast<std::size_t>(i)];
+    const int ov = overlap[k];
+    if (ov < 0) continue;
+    if (ov < params.onset_min_px) clear_before = true;
+    else if (clear_before) {
+      first = k;
+      break;
+    }
+  }
+  // Every feature lost while the part still lay over the body: the onset is
+  // that oldest frame or earlier, and the region count is no better a guess
+  // (the upper arm moves it): the frame it was last seen.
+  if (first < 0) {
+    bool lost = false;
+    for (int i = n_processed - 1; i >= 1; --i) {
+      const auto k = static_cast<std::size_t>(processed_[static_cast<std::size_t>(i)]);
+      const int ov = overlap[k];
+      if (ov < 0) {
+        lost = lost || left_at_[h * max_frames_ + k] >= 0;
+        continue;
+      }
+      if (lost && ov >= params.onset_min_px) first = static_cast<int>(k);
+      break;
+    }
+  }
+  return first;
+}
+
+void Tracker::split_hole_parts(const Mesh& mesh, std::size_t h, const FrameSequence& frames, int n_processed,
+                               const TrackParams& params) {
+  HoleTrack& ht = holes_[h];
+  const int b = feat_start_[h], n = feat_start_[h + 1] - b;
+  if (n < 2 * params.part_split.min_part_features || n > kMaxHoleFeatures) return;
+  const auto track_at = [&](int i, int k) {
+    return feat_track_[static_cast<std::size_t>(b + i) * max_frames_ + static_cast<std::size_t>(k)];
+  };
+  // Each feature's motion from the capture frame back to the oldest frame
+  // it was tracked into (the arms swung in from their own sides there).
+  std::array<cv::Point2f, kMaxHoleFeatures> motion;
+  for (int j = 0; j < n; ++j) {
+    cv::Point2f m(kNaN, kNaN);
+    for (int i = n_processed - 1; i >= 1; --i) {
+      const cv::Point2f q = track_at(j, processed_[static_cast<std::size_t>(i)]);
+      if (!std::isfinite(q.x)) continue;
+      m = q - feat_capture_[static_cast<std::size_t>(b + j)];
+      break;
+    }
+    motion[static_cast<std::size_t>(j)] = m;
+  }
+  const auto un = static_cast<std::size_t>(n);
+  if (split_parts({&feat_capture_[static_cast<std::size_t>(b)], un}, {motion.data(), un},
+                  {&feat_part_[static_cast<std::size_t>(b)], un}, params.part_split) < 2)
+    return;
+  ht.parts = 2;
+  const int hole = static_cast<int>(h + 1);
+  for (int p = 0; p < kMaxHoleParts; ++p) {
+    int* overlap = &part_overlap_at_[(h * kMaxHoleParts + static_cast<std::size_t>(p)) * max_frames_];
+    std::fill_n(overlap, max_frames_, -1);
+    for (int i = 1; i < n_processed; ++i) {
+      const int k = processed_[static_cast<std::size_t>(i)];
+      if (overlap_at_[h * max_frames_ + static_cast<std::size_t>(k)] < 0) continue;
+      bool any = false;
+      for (int j = 0; j < n && !any; ++j)
+        any = feat_part_[static_cast<std::size_t>(b + j)] == p && std::isfinite(track_at(j, k).x);
+      if (any) overlap[k] = part_overlap(hole, k, frames.depths[static_cast<std::size_t>(k)], params, p);
+    }
+    const int onset = overlap_onset(h, overlap, n_processed, params);
+    // A part whose own count finds no onset keeps the hole's.
+    ht.part_onset_frame[p] = onset >= 0 ? onset : ht.onset_frame;
+    ht.part_faces[p] = 0;
+  }
+  // Each face lies behind the part of the feature nearest its centroid in
+  // the capture frame (the features were picked on the part in front).
+  for (auto fh : mesh.faces()) {
+    if (mesh.data(fh).hole != hole) continue;
+    OpenMesh::Vec2f centre(0, 0);
+    int m = 0;
+    for (auto vh : mesh.fv_range(fh))
+      if (vok_[static_cast<std::size_t>(vh.idx())]) centre += vpx_[static_cast<std::size_t>(vh.idx())], ++m;
+    std::uint8_t part = 0;
+    if (m > 0) {
+      centre /= static_cast<float>(m);
+      float nearest = std::numeric_limits<float>::max();
+      for (int j = 0; j < n; ++j) {
+        const cv::Point2f& q = feat_capture_[static_cast<std::size_t>(b + j)];
+        const float d = (q.x - centre[0]) * (q.x - centre[0]) + (q.y - centre[1]) * (q.y - centre[1]);
+        if (d < nearest) nearest = d, part = feat_part_[static_cast<std::size_t>(b + j)];
+      }
+    }
+    face_part_[static_cast<std::size_t>(fh.idx())] = part;
+    ++ht.part_faces[part];
+  }
 }
 
 bool Tracker::recovered_pixel(int x, int y, int& frame, float& fx, float& fy) const noexcept {
@@ -1199,6 +1313,11 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     hole_f_[k * max_frames_ + static_cast<std::size_t>(c)] = f;
   }
   std::copy_n(feat_capture_.begin(), total_feat, feat_prev_.begin());
+  std::fill_n(feat_track_.begin(), static_cast<std::size_t>(total_feat) * max_frames_, cv::Point2f(kNaN, kNaN));
+  for (int i = 0; i < total_feat; ++i)
+    feat_track_[static_cast<std::size_t>(i) * max_frames_ + static_cast<std::size_t>(c)] = feat_capture_[static_cast<std::size_t>(i)];
+  std::fill_n(feat_part_.begin(), total_feat, 0);
+  std::fill_n(face_part_.begin(), n_faces_, 0);
 
   for (std::size_t h = 0; h < n_holes_; ++h) {
     stable_[h] = 0;
@@ -1245,6 +1364,11 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
       const int hole = static_cast<int>(h + 1);
       const int b = feat_start_[h], n = feat_start_[h + 1] - b;
       int alive = 0;
+      for (int i = 0; i < n; ++i) {
+        const auto ui = static_cast<std::size_t>(b + i);
+        feat_track_[ui * max_frames_ + static_cast<std::size_t>(k)] =
+            feat_alive_[ui] ? feat_next_[ui] : cv::Point2f(kNaN, kNaN);
+      }
       for (int i = 0; i < n; ++i)
         if (feat_alive_[static_cast<std::size_t>(b + i)]) {
           scratch_x_[static_cast<std::size_t>(alive)] = feat_next_[static_cast<std::size_t>(b + i)].x;
@@ -1376,35 +1500,9 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
       // depth is nearer than the body surface the capture frame knows there.
       // The region count above also moves when another part (the upper arm)
       // passes over the region, which is no onset of this occluder.
-      int first = -1;
-      bool clear_before = false;
-      for (int i = n_processed - 1; i >= 1; --i) {
-        const int k = processed_[static_cast<std::size_t>(i)];
-        const int ov = overlap_at_[h * max_frames_ + static_cast<std::size_t>(k)];
-        if (ov < 0) continue;
-        if (ov < params.onset_min_px) clear_before = true;
-        else if (clear_before) {
-          first = k;
-          break;
-        }
-      }
-      // Every feature lost while the part still lay over the body: the
-      // onset is that oldest frame or earlier, and the region count is no
-      // better a guess (the upper arm moves it): the frame it was last seen.
-      if (first < 0) {
-        bool lost = false;
-        for (int i = n_processed - 1; i >= 1; --i) {
-          const auto k = static_cast<std::size_t>(processed_[static_cast<std::size_t>(i)]);
-          const int ov = overlap_at_[h * max_frames_ + k];
-          if (ov < 0) {
-            lost = lost || left_at_[h * max_frames_ + k] >= 0;
-            continue;
-          }
-          if (lost && ov >= params.onset_min_px) first = static_cast<int>(k);
-          break;
-        }
-      }
+      const int first = overlap_onset(h, &overlap_at_[h * max_frames_], n_processed, params);
       if (first >= 0) holes_[h].onset_frame = first;
+      if (params.split_parts) split_hole_parts(mesh, h, frames, n_processed, params);
     }
   // The region maps: one frame per hole (Scout, Displacement), or the scout's
   // frame for pixels no depth saw (Visibility).

@@ -79,6 +79,7 @@
 #include "core/limits.h"
 #include "core/lk_flow.h"
 #include "core/mesh.h"
+#include "core/part_split.h"
 #include "core/source_rule.h"
 #include "core/sway_map.h"
 
@@ -196,6 +197,11 @@ struct TrackParams {
   // feature's own (registered colour); 0: every pixel.
   double part_support_band_m = 0.05;
   double sway_min_depth_span_m = 0.02;  // AffineDepth: features spanning less depth (10th-90th %) fit no parallax
+  // Visibility: the part's features split into two parts when their motion
+  // from the capture frame to the oldest frame still tracking half of them
+  // says so (PartSplitParams); each part then counts its own onset.
+  bool split_parts = true;
+  PartSplitParams part_split;
 };
 
 // Warnings: the input was poor but a valid result was still produced.
@@ -227,6 +233,16 @@ struct HoleTrack {
   int scout_frame = -1;       // the frame before the onset (the scouting point's source frame)
   int faces_unseen = 0;       // faces no frame saw
   float sway_px = 0;          // displacement the sway map gives at the footprint's centre (source frame)
+  // Visibility: occluding parts told apart within the hole by their motion
+  // (core/part_split: two crossed forearms), each with the onset of its own
+  // features and the hole's faces behind it (Tracker::face_part()). The
+  // arrays are set only when parts > 1; part_onset() and part_face_count()
+  // answer for either.
+  int parts = 1;
+  int part_onset_frame[kMaxHoleParts]{-1, -1};
+  int part_faces[kMaxHoleParts]{0, 0};
+  int part_onset(int p) const noexcept { return parts > 1 ? part_onset_frame[p] : onset_frame; }
+  int part_face_count(int p) const noexcept { return parts > 1 ? part_faces[p] : faces; }
 };
 
 struct TrackStats {
@@ -255,6 +271,9 @@ class Tracker {
   // unseen, k >= 0 = the colour frame that shows it.
   std::span<const std::int16_t> face_frame() const noexcept { return {face_frame_.data(), n_faces_}; }
   std::span<const HoleTrack> holes() const noexcept { return {holes_.data(), n_holes_}; }
+  // Per face idx(): the part of its hole in front of it (HoleTrack::parts;
+  // 0 for every face of a hole of one part, and for visible faces).
+  std::span<const std::uint8_t> face_part() const noexcept { return {face_part_.data(), n_faces_}; }
   // Capture-frame colour pixels -> frame `frame` colour pixels around hole `hole`.
   const SwayMap& motion(int hole, int frame) const noexcept;
   const CameraModel& camera() const noexcept { return camera_; }
@@ -330,7 +349,18 @@ class Tracker {
   float depth_in_front(float cu, float cv_, float z_m, const SwayMap& a, DepthView depth,
                        const TrackParams& params) const noexcept;
   int update_region(int hole, int frame, DepthView depth, ColorView color, const TrackParams& params);
-  int part_overlap(int hole, int frame, DepthView depth, const TrackParams& params);
+  // Pixels around the tracked features of hole `hole` (of part `part`; -1:
+  // every part) in frame `frame` nearer than the body the capture frame has
+  // there, by part_margin_m: the onset's count.
+  int part_overlap(int hole, int frame, DepthView depth, const TrackParams& params, int part = -1);
+  // The onset from per-frame overlap counts (index: frame; -1 = not looked
+  // at): the first frame with onset_min_px after one with fewer, or where
+  // every feature was lost over the body the frame it was last seen; -1.
+  int overlap_onset(std::size_t h, const int* overlap, int n_processed, const TrackParams& params) const noexcept;
+  // Splits hole h's features into parts (HoleTrack::parts) and gives each
+  // part its onset and faces.
+  void split_hole_parts(const Mesh& mesh, std::size_t h, const FrameSequence& frames, int n_processed,
+                        const TrackParams& params);
   bool face_seen(const Mesh& mesh, Mesh::FaceHandle fh, int hole, int frame, DepthView depth, ColorView color,
                  const TrackParams& params) const noexcept;
   float footprint_extent(int hole, float fx, float fy, float dx, float dy) const noexcept;
@@ -388,6 +418,10 @@ class Tracker {
   std::vector<cv::Point2f> feat_in_, feat_guess_;  // lk_track's input and guesses, per feature
   std::vector<float> feat_ref_mm_;                 // each feature's depth in the frame tracked from
   std::vector<cv::Point2f> feat_before_;        // positions in the tracked frame before feat_prev_'s
+  std::vector<cv::Point2f> feat_track_;         // per (feature, frame): where it was tracked (NaN: not)
+  std::vector<std::uint8_t> feat_part_;         // per feature: its part (split_hole_parts)
+  std::vector<int> part_overlap_at_;            // per (hole, part, frame), as overlap_at_
+  std::vector<std::uint8_t> face_part_;
   std::vector<cv::Point2f> border_capture_, border_frame_, border_guess_, fit_src_, fit_dst_;
   std::vector<float> border_z_, fit_z_;  // capture depth (m) of each border feature, of each pair fitted
   std::vector<cv::Point2f> corners_;

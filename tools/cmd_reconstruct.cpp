@@ -235,10 +235,14 @@ int run_reconstruct(std::span<char*> args) {
               recording_dir.c_str(), out_dir.c_str(), stats.vertices, stats.faces, stats.curtain_edges,
               stats.holes_filled, stats.holes, stats.people_found);
   const core::TextureRecoveryStats& tex = stats.texture;
-  if (tex.recovered)
-    std::printf("texture: %d hidden regions, %d faces from earlier frames (%s), %d unseen; %d textures\n",
-                tex.regions, tex.recovered_faces, core::source_rule_name(tex.rule_used), tex.unseen_faces,
+  if (tex.recovered) {
+    int parts = 0;
+    for (int i = 0; i < tex.reported_regions(); ++i) parts += tex.region[static_cast<std::size_t>(i)].parts;
+    std::printf("texture: %d hidden regions (%d occluding parts), %d faces from earlier frames (%s), %d unseen; "
+                "%d textures\n",
+                tex.regions, parts, tex.recovered_faces, core::source_rule_name(tex.rule_used), tex.unseen_faces,
                 tex.materials);
+  }
   else
     std::printf("texture: hidden surface not recovered: %s\n", tex.note);
   if (params.write_preview) std::printf("preview: %s (%.2f ms)\n", (out_dir / "preview.png").c_str(), stats.preview_ms);
