@@ -15,7 +15,9 @@
 //                  "regions": [{"region": 1, "occluder": 1, "source_frame": 17 | null,
 //                               "onset_frame": 18 | null, "method": "visibility",
 //                               "frames_used": 3, "faces", "faces_recovered", "faces_unseen",
-//                               "sway_px": 1.2}, ...],
+//                               "sway_px": 1.2,
+//                               "parts": [{"onset_frame": 14 | null, "faces": 96}, ...]
+//                                 (only when two occluding parts share the region)}, ...],
 //                  "unseen_regions": [<region ids with faces no frame saw>],
 //                  "warnings": ["only the capture frame: hidden surface not recovered", ...]}}
 //

@@ -74,6 +74,32 @@ TEST(ScanJson, NoOcclusionIsNull) {
   EXPECT_TRUE(j["counts"]["occlusion_frame"].is_null()) << j["counts"].dump();
 }
 
+TEST(ScanJson, ARegionBehindTwoPartsListsEachPartsOnset) {
+  ScanMeta m = sample_meta();
+  core::TextureRecoveryStats& tex = m.stats.texture;
+  tex.recovered = true;
+  tex.regions = 2;
+  tex.region[0].region = 1;
+  tex.region[0].onset_frame = 11;
+  tex.region[0].parts = 2;
+  tex.region[0].part_onset_frame[0] = 14;
+  tex.region[0].part_onset_frame[1] = -1;
+  tex.region[0].part_faces[0] = 96;
+  tex.region[0].part_faces[1] = 93;
+  tex.region[1].region = 2;
+  tex.region[1].onset_frame = 19;
+  const auto j = nlohmann::json::parse(scan_json_text(m));
+  const auto& regions = j["occlusion"]["regions"];
+  ASSERT_EQ(regions.size(), 2u) << j["occlusion"].dump();
+  ASSERT_TRUE(regions[0].contains("parts")) << regions[0].dump();
+  ASSERT_EQ(regions[0]["parts"].size(), 2u);
+  EXPECT_EQ(regions[0]["parts"][0]["onset_frame"], 14);
+  EXPECT_EQ(regions[0]["parts"][0]["faces"], 96);
+  EXPECT_TRUE(regions[0]["parts"][1]["onset_frame"].is_null()) << "no onset found is null";
+  EXPECT_EQ(regions[0]["parts"][1]["faces"], 93);
+  EXPECT_FALSE(regions[1].contains("parts")) << "a region of one part has no parts list: " << regions[1].dump();
+}
+
 TEST(ScanJson, WritesTheFileAtomically) {
   test::TempDir tmp("scanjson");
   ASSERT_TRUE(write_scan_json(tmp.path(), sample_meta()));
