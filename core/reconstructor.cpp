@@ -64,6 +64,7 @@ struct Reconstructor::Impl {
   Lifter lifter;
   CurtainRemover curtain;
   BridgeBuilder bridge;
+  LoopTrimmer trimmer;
   HoleFiller filler;
   CollapsedAreaRepair repair;
   VertexSplitter splitter;
@@ -102,6 +103,7 @@ struct Reconstructor::Impl {
         lifter(l),
         curtain(l),
         bridge(l),
+        trimmer(l),
         filler(l),
         repair(l),
         splitter(l),
@@ -390,7 +392,10 @@ void Reconstructor::Impl::fill_holes(const Intrinsics& k) {
   std::uint16_t hole_id = 0;
   for (const BoundaryLoop& loop : bridge.loops()) {
     ++hole_id;
-    auto filled = filler.fill(mesh, loop.vertices, hole_id, k, params.fill, loop.bridge_after);
+    LoopTrimStats trimmed_stats;
+    const BoundaryLoop trimmed = trimmer.trim(mesh, loop, params.loop_trim, trimmed_stats);
+    stats.loop_vertices_left_out += trimmed_stats.vertices_left_out;
+    auto filled = filler.fill(mesh, trimmed.vertices, hole_id, k, params.fill, trimmed.bridge_after);
     // Each outcome is counted (and so reported in scan.json).
     if (filled) {
       ++stats.holes_filled;

@@ -24,6 +24,7 @@
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/hole_fill.h"
+#include "core/loop_trim.h"
 #include "core/limits.h"
 #include "core/mesh.h"
 #include "core/obj_writer.h"
@@ -46,6 +47,7 @@ struct ReconstructParams {
   SampleFilterParams sample_filter;
   CurtainParams curtain;
   BridgeParams bridge;
+  LoopTrimParams loop_trim;  // loop vertices on the occluder left out of the fill (loop_trim.h)
   HoleFillParams fill;  // Liepa with refinement and checked fairing (hole_fill.h)
   RepairParams repair;
   SmoothParams smooth;
@@ -132,6 +134,7 @@ struct ReconstructStats {
   int holes_partly_filled = 0;  // filled, but some of the simple loops it split into stayed open
   int holes_left_open = 0;    // fill refused and taken back whole (the mesh is as before there)
   int holes_too_long = 0;     // loops over core.limits.max_loop_vertices, left open (reported)
+  int loop_vertices_left_out = 0;  // hole-loop vertices on the occluder the fill went past (LoopTrimParams)
   int occluders = 0;
   int repair_triangles = 0;
   int filled_vertices_pushed_back = 0;  // filled vertices moved behind the seen surface (HoleFillParams)

@@ -7,10 +7,13 @@
 // measurement behind the README's geometry table.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <string>
+#include <thread>
 #include <tuple>
+#include <vector>
 
 #include "core/metrics.h"
 #include "core/reconstructor.h"
@@ -90,11 +93,29 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, GeometryQuality, ::testing::ValuesIn(cases()
                          });
 
 TEST(GeometryQualitySeeds, TheMeshIsValidOn200RandomSeeds) {
+  // The seeds are independent (each its own render and Reconstructor): one
+  // worker per core, so that `make test` (QUALITY_MET) takes half as long.
+  constexpr std::uint64_t kSeeds = 200;
+  std::vector<GeometryRun> runs(kSeeds);
+  const unsigned workers = std::clamp(std::thread::hardware_concurrency(), 1u, 4u);
+  std::vector<std::thread> pool;
+  for (unsigned w = 0; w < workers; ++w)
+    pool.emplace_back([&runs, w, workers] {
+      for (std::uint64_t seed = 1 + w; seed <= kSeeds; seed += workers) {
+        synth::SynthParams params;
+        params.scenario = synth::all_scenarios()[seed % synth::all_scenarios().size()];
+        params.booth = synth::BoothKind::Open;
+        params.seed = seed;
+        runs[seed - 1] = test::reconstruct_capture_frame(params, false);
+      }
+    });
+  for (auto& t : pool) t.join();
   int invalid = 0;
-  for (std::uint64_t seed = 1; seed <= 200; ++seed) {
+  for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
     const auto scenario = synth::all_scenarios()[seed % synth::all_scenarios().size()];
-    const GeometryRun r = reconstruct_and_evaluate({scenario, synth::BoothKind::Open, false}, seed);
-    if (!r.report.validity.valid()) {
+    const GeometryRun& r = runs[seed - 1];
+    EXPECT_TRUE(r.ok) << "seed " << seed << ": " << r.error;
+    if (!r.ok || !r.report.validity.valid()) {
       ++invalid;
       const auto& v = r.report.validity;
       std::printf("geometry: seed %3llu %-14s invalid: non-manifold edges %d, vertices %d, degenerate %d, "
@@ -104,7 +125,7 @@ TEST(GeometryQualitySeeds, TheMeshIsValidOn200RandomSeeds) {
                   v.filled_faces_crossing_occluder);
     }
   }
-  std::printf("geometry: %d of 200 random seeds gave an invalid mesh\n", invalid);
+  std::printf("geometry: %d of %llu random seeds gave an invalid mesh\n", invalid, static_cast<unsigned long long>(kSeeds));
   EXPECT_EQ(invalid, 0);
 }
 

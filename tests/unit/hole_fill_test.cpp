@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/lift.h"
+#include "core/loop_trim.h"
 #include "core/smooth.h"
 
 #include "tests/support/alloc_counter.h"
@@ -184,6 +185,81 @@ TEST(HoleFill, ClosesAPlanarHoleLeavingOnlyTheOuterBoundary) {
   int marked = 0;
   for (auto fh : mesh.faces()) marked += mesh.data(fh).hole == 3 ? 1 : 0;
   EXPECT_EQ(marked, stats->faces_added) << "new faces carry the hole id";
+}
+
+// A hole loop over a plane with loop vertices [first, first + count) moved
+// toward the camera by near_mm along their rays (an arm's rim the curtain
+// stage left unmarked), trimmed (core/loop_trim) and filled.
+struct TrimmedFill {
+  Loop loop, trimmed;
+  std::vector<std::uint8_t> bridge_after;
+  LoopTrimStats stats;
+  Result<HoleFillStats> filled = std::unexpected(Error{Errc::Internal, "not run"});
+};
+TrimmedFill trim_and_fill(Mesh& mesh, std::size_t first, std::size_t count, double near_mm) {
+  const Limits limits = test_limits();
+  reserve_mesh(mesh, limits);
+  Lifter lifter(limits);
+  const Scene scene;
+  build(scene, Surface{}, lifter, mesh);
+  TrimmedFill t;
+  t.loop = hole_loop(mesh);
+  for (std::size_t i = first; i < first + count; ++i) {
+    const auto p = mesh.point(t.loop[i]);
+    mesh.set_point(t.loop[i], p * ((p[2] - near_mm * 1e-3) / p[2]));
+  }
+  LoopTrimmer trimmer(limits);
+  BoundaryLoop loop;
+  loop.vertices = t.loop;
+  const BoundaryLoop trimmed = trimmer.trim(mesh, loop, LoopTrimParams{}, t.stats);
+  t.trimmed.assign(trimmed.vertices.begin(), trimmed.vertices.end());
+  t.bridge_after.assign(trimmed.bridge_after.begin(), trimmed.bridge_after.end());
+  HoleFiller filler(limits);
+  t.filled = filler.fill(mesh, trimmed.vertices, 1, scene.k, HoleFillParams{}, trimmed.bridge_after);
+  return t;
+}
+
+TEST(HoleFill, ALoopVertexOnTheOccluderIsLeftOutAndItsNotchStaysOpen) {
+  Mesh mesh;
+  const TrimmedFill t = trim_and_fill(mesh, 5, 1, 100);
+  ASSERT_TRUE(t.filled) << t.filled.error().message;
+  EXPECT_EQ(t.stats.vertices_left_out, 1);
+  ASSERT_EQ(t.trimmed.size(), t.loop.size() - 1);
+  EXPECT_EQ(std::count(t.trimmed.begin(), t.trimmed.end(), t.loop[5]), 0) << "the near vertex is still on the loop";
+  const auto at = std::find(t.trimmed.begin(), t.trimmed.end(), t.loop[4]) - t.trimmed.begin();
+  ASSERT_LT(static_cast<std::size_t>(at) + 1, t.trimmed.size());
+  EXPECT_EQ(t.trimmed[static_cast<std::size_t>(at) + 1], t.loop[6]);
+  EXPECT_EQ(t.bridge_after[static_cast<std::size_t>(at)], 1) << "the fill bridges the near vertex's neighbours";
+  for (auto fh : mesh.vf_range(t.loop[5])) EXPECT_EQ(mesh.data(fh).hole, 0) << "a filled face on the near vertex";
+  // The outer boundary and the notch the near vertex stands in.
+  const auto loops = boundary_loops(mesh);
+  ASSERT_EQ(loops.size(), 2u);
+  const Loop& notch = loops[0].size() < loops[1].size() ? loops[0] : loops[1];
+  EXPECT_EQ(notch.size(), 3u);
+  EXPECT_EQ(std::count(notch.begin(), notch.end(), t.loop[5]), 1);
+  expect_manifold_and_facing_the_camera(mesh);
+}
+
+TEST(HoleFill, ARunOfLoopVerticesOnTheOccluderIsLeftOutAsOne) {
+  Mesh mesh;
+  const TrimmedFill t = trim_and_fill(mesh, 7, 3, 80);
+  ASSERT_TRUE(t.filled) << t.filled.error().message;
+  EXPECT_EQ(t.stats.vertices_left_out, 3);
+  EXPECT_EQ(t.trimmed.size(), t.loop.size() - 3);
+  const auto loops = boundary_loops(mesh);
+  ASSERT_EQ(loops.size(), 2u);
+  EXPECT_EQ(std::min(loops[0].size(), loops[1].size()), 5u) << "the notch: the run and its two neighbours";
+  expect_manifold_and_facing_the_camera(mesh);
+}
+
+TEST(HoleFill, ALoopVertexAFewCentimetresNearIsKept) {
+  // Body relief along a loop, not an occluder: under LoopTrimParams::near_gap_mm.
+  Mesh mesh;
+  const TrimmedFill t = trim_and_fill(mesh, 5, 2, 30);
+  ASSERT_TRUE(t.filled) << t.filled.error().message;
+  EXPECT_EQ(t.stats.vertices_left_out, 0);
+  EXPECT_EQ(t.trimmed, t.loop);
+  EXPECT_EQ(boundary_loops(mesh).size(), 1u) << "the hole is closed whole";
 }
 
 TEST(HoleFill, SphereCapHoleIsFilledCloseToTheSphere) {
