@@ -32,12 +32,15 @@
 namespace boothscan::core {
 
 struct LoopTrimParams {
-  // 40 mm: the curtain stage's smallest step is 30 mm, an arm lies 5-15 cm in
-  // front of the body, and along a loop on the body the depth changes by
-  // under 2 cm over four vertices except at the flanks, where the median of
-  // the neighbours follows it. 0 = off.
+  // 40 mm: above the curtain stage's smallest step (30 mm) and below the
+  // 5-15 cm an arm lies in front of the body. Measured (README, geometry):
+  // every one of 200 random seeds valid, 4 before; completeness over noise
+  // seeds up on arm-across, level on both-arms and side-step. 0 = off.
   double near_gap_mm = 40.0;
-  int window = 8;  // neighbours on each side, 1..8 (fewer on a loop shorter than 2 x window + 1)
+  // Loop neighbours on each side whose median depth a vertex is compared
+  // with, 1..8 (fewer on a loop shorter than 2 x window + 1). 4 left a run of
+  // six near vertices (both-arms seed 66) in: their median was arm depth.
+  int window = 8;
 };
 
 struct LoopTrimStats {

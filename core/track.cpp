@@ -1215,6 +1215,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     return fail(Errc::LimitExceeded, "track: hole id " + std::to_string(max_hole) + " exceeds core.limits.max_holes");
   n_holes_ = static_cast<std::size_t>(max_hole);
   std::fill_n(face_frame_.begin(), n_faces_, kVisible);
+  std::fill_n(face_part_.begin(), n_faces_, 0);
   for (auto fh : mesh.faces())
     if (mesh.data(fh).hole > 0) {
       face_frame_[static_cast<std::size_t>(fh.idx())] = kUnseen;
@@ -1317,7 +1318,6 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   for (int i = 0; i < total_feat; ++i)
     feat_track_[static_cast<std::size_t>(i) * max_frames_ + static_cast<std::size_t>(c)] = feat_capture_[static_cast<std::size_t>(i)];
   std::fill_n(feat_part_.begin(), total_feat, 0);
-  std::fill_n(face_part_.begin(), n_faces_, 0);
 
   for (std::size_t h = 0; h < n_holes_; ++h) {
     stable_[h] = 0;

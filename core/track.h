@@ -42,7 +42,11 @@
 // the hole's depth), after a frame with fewer; the oldest frame the part was
 // tracked over the body when every feature was lost there; without tracked
 // features, the earliest frame hiding onset_min_px region pixels that only
-// older frames show. SourceRule::Displacement needs no depth: the latest frame in
+// older frames show. Where two parts share one hole (two crossed forearms,
+// one occluder to the curtain stage), their features' motions tell them
+// apart (core/part_split) and each part counts its own onset, over the
+// hole's footprint and the visible body (HoleTrack::parts, face_part()).
+// SourceRule::Displacement needs no depth: the latest frame in
 // which the tracked part has moved off its own capture footprint.
 //
 // Sway: between a source frame and the capture frame the body drifts. For each
@@ -197,9 +201,9 @@ struct TrackParams {
   // feature's own (registered colour); 0: every pixel.
   double part_support_band_m = 0.05;
   double sway_min_depth_span_m = 0.02;  // AffineDepth: features spanning less depth (10th-90th %) fit no parallax
-  // Visibility: the part's features split into two parts when their motion
-  // from the capture frame to the oldest frame still tracking half of them
-  // says so (PartSplitParams); each part then counts its own onset.
+  // Visibility: the part's features split into two parts when their motions
+  // (each from the capture frame back to the oldest frame it was tracked
+  // into) say so (PartSplitParams); each part then counts its own onset.
   bool split_parts = true;
   PartSplitParams part_split;
 };

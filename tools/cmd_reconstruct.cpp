@@ -242,9 +242,9 @@ int run_reconstruct(std::span<char*> args) {
                 "%d textures\n",
                 tex.regions, parts, tex.recovered_faces, core::source_rule_name(tex.rule_used), tex.unseen_faces,
                 tex.materials);
-  }
-  else
+  } else {
     std::printf("texture: hidden surface not recovered: %s\n", tex.note);
+  }
   if (params.write_preview) std::printf("preview: %s (%.2f ms)\n", (out_dir / "preview.png").c_str(), stats.preview_ms);
   std::printf("timings (ms):");
   for (std::size_t i = 0; i < core::kStageCount; ++i)
