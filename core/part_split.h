@@ -23,7 +23,9 @@ struct PartSplitParams {
   double min_part_share = 0.2;   // ... and this share of them
   double min_motion_px = 3;      // a known motion is at least this long
   // Each part's features point one way: the mean of their unit directions
-  // is at least this long (1: all the same way).
+  // is at least this long (1: all the same way). 0.7 left two of the 12
+  // both-arms recordings of seeds 1-6 unsplit (a forearm's group at 0.63 and
+  // 0.68: its features lost at different points of its swing).
   double min_coherence = 0.5;
   // The parts' mean motions point apart: the cosine of the angle between
   // them is at most this (0: more than 90 degrees apart).
@@ -35,10 +37,10 @@ struct PartSplitParams {
 // many parts were told apart: 2 when a two-means split of the directions of
 // the features' motions (pixels, each over its own span of frames;
 // non-finite = unknown) gives two groups meeting every PartSplitParams
-// bound, else 1 (every label 0). Motions shorter than min_motion_px count as unknown: a feature of
-// unknown motion takes the label of the feature of known motion nearest its
-// `position` (capture-frame pixels). Allocates nothing; at most
-// kMaxSplitFeatures features (more: 1 part).
+// bound, else 1 (every label 0). Motions shorter than min_motion_px count as
+// unknown: a feature of unknown motion takes the label of the feature of
+// known motion nearest its `position` (capture-frame pixels). Allocates
+// nothing; at most kMaxSplitFeatures features (more: 1 part).
 int split_parts(std::span<const cv::Point2f> position, std::span<const cv::Point2f> motion,
                 std::span<std::uint8_t> part, const PartSplitParams& params) noexcept;
 
