@@ -24,8 +24,8 @@ struct PartSplitParams {
   double min_motion_px = 3;      // a known motion is at least this long
   // Each part's features point one way: the mean of their unit directions
   // is at least this long (1: all the same way). 0.7 left two of the 12
-  // both-arms recordings of seeds 1-6 unsplit (a forearm's group at 0.63 and
-  // 0.68: its features lost at different points of its swing).
+  // both-arms recordings of seeds 1-6 unsplit (one forearm's group 0.64 and
+  // 0.68 long; the other's 0.85 and 0.86).
   double min_coherence = 0.5;
   // The parts' mean motions point apart: the cosine of the angle between
   // them is at most this (0: more than 90 degrees apart).
