@@ -104,16 +104,7 @@ Result<TextureReport> evaluate_scan_texture(const Mesh& mesh, const MeshTexturin
   r.recovered_px = recovered->recovered_px;
   r.hidden_px = recovered->hidden_truth_px;
   r.visible_mae = visible->visible_mae_mean;
-  std::vector<int> found(truth.onset_frames.size(), -2), faces(truth.onset_frames.size(), 0);
-  for (const HoleTrack& h : track.holes())
-    for (int p = 0; p < h.parts; ++p) {
-      const int o = truth_occluder_of_region(mesh, h.hole, truth, track.face_part(), h.parts > 1 ? p : -1);
-      if (o < 0 || static_cast<std::size_t>(o) >= found.size()) continue;
-      if (h.part_face_count(p) > faces[static_cast<std::size_t>(o)]) {
-        faces[static_cast<std::size_t>(o)] = h.part_face_count(p);
-        found[static_cast<std::size_t>(o)] = h.part_onset(p);
-      }
-    }
+  const std::vector<int> found = onsets_per_truth_occluder(mesh, track, truth);
   r.onset_worst_error = 0;
   for (std::size_t o = 0; o < found.size(); ++o) {
     if (!r.onsets.empty()) r.onsets += ' ';
@@ -124,6 +115,20 @@ Result<TextureReport> evaluate_scan_texture(const Mesh& mesh, const MeshTexturin
     else if (r.onset_worst_error >= 0) r.onset_worst_error = std::max(r.onset_worst_error, std::abs(found[o] - truth.onset_frames[o]));
   }
   return r;
+}
+
+std::vector<int> onsets_per_truth_occluder(const Mesh& mesh, const Tracker& track, const TextureTruth& truth) {
+  std::vector<int> found(truth.onset_frames.size(), -2), faces(truth.onset_frames.size(), 0);
+  for (const HoleTrack& h : track.holes())
+    for (int p = 0; p < h.parts; ++p) {
+      const int o = truth_occluder_of_region(mesh, h.hole, truth, track.face_part(), h.parts > 1 ? p : -1);
+      if (o < 0 || static_cast<std::size_t>(o) >= found.size()) continue;
+      if (h.part_face_count(p) > faces[static_cast<std::size_t>(o)]) {
+        faces[static_cast<std::size_t>(o)] = h.part_face_count(p);
+        found[static_cast<std::size_t>(o)] = h.part_onset(p);
+      }
+    }
+  return found;
 }
 
 int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth,

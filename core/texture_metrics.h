@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "core/error.h"
 #include "core/frame.h"
@@ -78,6 +79,11 @@ Result<TextureQuality> evaluate_recovery(const Tracker& track, std::span<const C
 // most of the region's face centroids; -1 when none.
 int truth_occluder_of_region(const Mesh& mesh, int hole, const TextureTruth& truth,
                              std::span<const std::uint8_t> face_part = {}, int part = -1);
+
+// Per truth occluder (as truth.onset_frames): the onset of the region, or
+// part of one, with the most faces in front of which it stands
+// (truth_occluder_of_region); -2 where no region is.
+std::vector<int> onsets_per_truth_occluder(const Mesh& mesh, const Tracker& track, const TextureTruth& truth);
 
 // Everything --evaluate prints: the visible colour error of the model
 // (evaluate_texture), the recovered region by the recovery rule

@@ -1080,7 +1080,7 @@ void Tracker::split_hole_parts(const Mesh& mesh, std::size_t h, const FrameSeque
                                const TrackParams& params) {
   HoleTrack& ht = holes_[h];
   const int b = feat_start_[h], n = feat_start_[h + 1] - b;
-  if (n < 2 * params.part_split.min_part_features || n > kMaxHoleFeatures) return;
+  if (n < 2 * params.part_split.min_part_features) return;  // n <= kMaxHoleFeatures (pick_features)
   const auto track_at = [&](int i, int k) {
     return feat_track_[static_cast<std::size_t>(b + i) * max_frames_ + static_cast<std::size_t>(k)];
   };
@@ -1368,13 +1368,11 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
         const auto ui = static_cast<std::size_t>(b + i);
         feat_track_[ui * max_frames_ + static_cast<std::size_t>(k)] =
             feat_alive_[ui] ? feat_next_[ui] : cv::Point2f(kNaN, kNaN);
+        if (!feat_alive_[ui]) continue;
+        scratch_x_[static_cast<std::size_t>(alive)] = feat_next_[ui].x;
+        scratch_y_[static_cast<std::size_t>(alive)] = feat_next_[ui].y;
+        ++alive;
       }
-      for (int i = 0; i < n; ++i)
-        if (feat_alive_[static_cast<std::size_t>(b + i)]) {
-          scratch_x_[static_cast<std::size_t>(alive)] = feat_next_[static_cast<std::size_t>(b + i)].x;
-          scratch_y_[static_cast<std::size_t>(alive)] = feat_next_[static_cast<std::size_t>(b + i)].y;
-          ++alive;
-        }
       ht.features_alive = alive;
       bool fitted = false;
       if (rule == SourceRule::Visibility && alive > 0 && !depth.empty()) {

@@ -61,20 +61,7 @@ Measured measure(const TextureCase& c) {
     m.quality.visible_px = q->visible_px;
   }
   m.onset_truth.assign(truth.onset_frames.begin(), truth.onset_frames.end());
-  m.onset_found.assign(m.onset_truth.size(), -2);
-  std::vector<int> best_faces(m.onset_truth.size(), 0);
-  // Each region, or each occluding part of one, against the truth occluder
-  // its faces lie behind.
-  for (const OcclusionRegion& r : model->occlusion)
-    for (int p = 0; p < r.parts; ++p) {
-      const int o = truth_occluder_of_region(*model->mesh, r.region, truth, model->track->face_part(),
-                                             r.parts > 1 ? p : -1);
-      if (o < 0) continue;
-      if (r.part_faces[p] > best_faces[static_cast<std::size_t>(o)]) {
-        best_faces[static_cast<std::size_t>(o)] = r.part_faces[p];
-        m.onset_found[static_cast<std::size_t>(o)] = r.part_onset_frame[p];
-      }
-    }
+  m.onset_found = onsets_per_truth_occluder(*model->mesh, *model->track, truth);
   std::printf("%-11s sway=%d rule=%-10s rec_mae=%5.2f occ_like=%5.2f%% vis_mae=%4.2f recovered=%d/%d px (faces cover %d) "
               "textures=%d track=%.2f ms texture=%.2f ms |",
               test::case_name(c).c_str(), c.sway, source_rule_name(m.stats.texture.rule_used),

@@ -29,6 +29,15 @@ void add_arm(std::vector<cv::Point2f>& pos, std::vector<cv::Point2f>& motion, fl
   }
 }
 
+// Both-arms' forearms: the upper one (elbow on the right) swung down into
+// place, so tracked back it moves up; the lower one (elbow on the left)
+// swung up, so back it moves down.
+void add_two_forearms(std::vector<cv::Point2f>& pos, std::vector<cv::Point2f>& motion, int n_upper, int n_lower,
+                      std::mt19937& rng) {
+  add_arm(pos, motion, 350, 290, 180, 0.35, n_upper, rng);
+  add_arm(pos, motion, 286, 346, 200, 0.35, n_lower, rng);
+}
+
 int split(const std::vector<cv::Point2f>& pos, const std::vector<cv::Point2f>& motion, std::vector<std::uint8_t>& part,
           const PartSplitParams& params = {}) {
   part.assign(pos.size(), 7);
@@ -38,10 +47,7 @@ int split(const std::vector<cv::Point2f>& pos, const std::vector<cv::Point2f>& m
 TEST(PartSplit, TwoForearmsSwungInFromOppositeSidesAreTwoParts) {
   std::mt19937 rng(1);
   std::vector<cv::Point2f> pos, motion;
-  // Upper forearm: elbow on the right, swung down into place (back: up).
-  add_arm(pos, motion, 350, 290, 180, 0.35, 20, rng);
-  // Lower forearm: elbow on the left, swung up into place (back: down).
-  add_arm(pos, motion, 286, 346, 200, 0.35, 18, rng);
+  add_two_forearms(pos, motion, 20, 18, rng);
   std::vector<std::uint8_t> part;
   ASSERT_EQ(split(pos, motion, part), 2);
   for (int i = 1; i < 20; ++i) EXPECT_EQ(part[static_cast<std::size_t>(i)], part[0]) << "feature " << i;
@@ -77,8 +83,7 @@ TEST(PartSplit, AFewStrayFeaturesAreNoSecondPart) {
 TEST(PartSplit, AFeatureOfUnknownMotionTakesThePartOfItsNearestNeighbour) {
   std::mt19937 rng(4);
   std::vector<cv::Point2f> pos, motion;
-  add_arm(pos, motion, 350, 290, 180, 0.35, 12, rng);
-  add_arm(pos, motion, 286, 346, 200, 0.35, 12, rng);
+  add_two_forearms(pos, motion, 12, 12, rng);
   pos.emplace_back(300.f, 181.f);  // on the upper forearm, lost before the span's frame
   motion.emplace_back(kUnknown, kUnknown);
   pos.emplace_back(300.f, 201.f);  // on the lower one
@@ -92,13 +97,11 @@ TEST(PartSplit, AFeatureOfUnknownMotionTakesThePartOfItsNearestNeighbour) {
 TEST(PartSplit, TooFewKnownMotionsOrTooManyFeaturesGiveOnePart) {
   std::mt19937 rng(5);
   std::vector<cv::Point2f> pos, motion;
-  add_arm(pos, motion, 350, 290, 180, 0.35, 3, rng);
-  add_arm(pos, motion, 286, 346, 200, 0.35, 3, rng);
+  add_two_forearms(pos, motion, 3, 3, rng);
   std::vector<std::uint8_t> part;
   EXPECT_EQ(split(pos, motion, part), 1) << "6 features, under 2 x min_part_features";
   pos.clear(), motion.clear();
-  add_arm(pos, motion, 350, 290, 180, 0.35, kMaxSplitFeatures / 2 + 1, rng);
-  add_arm(pos, motion, 286, 346, 200, 0.35, kMaxSplitFeatures / 2 + 1, rng);
+  add_two_forearms(pos, motion, kMaxSplitFeatures / 2 + 1, kMaxSplitFeatures / 2 + 1, rng);
   EXPECT_EQ(split(pos, motion, part), 1) << "over kMaxSplitFeatures";
   for (std::uint8_t p : part) EXPECT_EQ(p, 0);
 }
