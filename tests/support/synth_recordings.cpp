@@ -25,7 +25,11 @@ core::CaptureView Recording::capture() const {
 
 GeometryRun reconstruct_capture_frame(const synth::SynthParams& params, bool use_background) {
   GeometryRun run;
-  auto out = synth::render_sequence(params);
+  // The geometry stages read the capture frame only: the 29 frames before it
+  // would be most of a seed's time (synth_test checks the frame is the same).
+  synth::SynthParams capture_only = params;
+  capture_only.capture_frame_only = true;
+  auto out = synth::render_sequence(capture_only);
   if (!out) {
     run.error = "synth: " + out.error().message;
     return run;

@@ -117,6 +117,39 @@ TEST(Synth, SameSeedGivesSameBytesAndAnotherSeedDiffers) {
   EXPECT_TRUE(color_differs) << "seed 8 gave the same colour as seed 7";
 }
 
+TEST(Synth, CaptureFrameAloneIsTheLastFrameOfTheWholeSequence) {
+  SynthParams p = small(ScenarioId::BothArms, BoothKind::WallFloor, false);
+  p.sway = true;
+  p.sensor.depth_8bit = true;
+  const SynthOutput whole = render_ok(p);
+  p.capture_frame_only = true;
+  const SynthOutput alone = render_ok(p);
+  ASSERT_EQ(alone.frames.size(), 1u);
+  const SynthFrame &a = alone.frames[0], &w = whole.frames.back();
+  EXPECT_EQ(a.index, w.index);
+  EXPECT_EQ(a.t_us, w.t_us);
+  EXPECT_EQ(a.pose.root_offset_m.x, w.pose.root_offset_m.x);
+  EXPECT_TRUE(same_bytes(a.depth_mm, w.depth_mm));
+  EXPECT_TRUE(same_bytes(a.color, w.color));
+  ASSERT_EQ(alone.depth8.size(), 1u);
+  EXPECT_TRUE(same_bytes(alone.depth8[0], whole.depth8.back()));
+  EXPECT_TRUE(same_bytes(alone.background_mm, whole.background_mm));
+  EXPECT_EQ(alone.truth.capture_frame, whole.truth.capture_frame);
+  EXPECT_TRUE(same_bytes(alone.truth.labels, whole.truth.labels));
+  EXPECT_TRUE(same_bytes(alone.truth.visible_depth_mm, whole.truth.visible_depth_mm));
+  EXPECT_TRUE(same_bytes(alone.truth.hidden_depth_mm, whole.truth.hidden_depth_mm));
+  EXPECT_TRUE(same_bytes(alone.truth.hidden_color, whole.truth.hidden_color));
+  ASSERT_EQ(alone.truth.occluders.size(), whole.truth.occluders.size());
+  for (std::size_t o = 0; o < alone.truth.occluders.size(); ++o)
+    EXPECT_EQ(alone.truth.occluders[o].hidden_body_pixels, whole.truth.occluders[o].hidden_body_pixels);
+
+  test::TempDir dir("synth-alone");
+  auto written = write_synth_output(p, alone, dir.path());
+  ASSERT_FALSE(written.has_value()) << "a single-frame render is not a recording of the sequence";
+  EXPECT_NE(written.error().message.find("capture_frame_only"), std::string::npos) << written.error().message;
+  EXPECT_FALSE(fs::exists(dir / "recording.json"));
+}
+
 TEST(Synth, OcclusionOnsetIsInsideTheSequenceAndTheOccluderCoversTheTorso) {
   for (ScenarioId id : {ScenarioId::ArmAcross, ScenarioId::BothArms, ScenarioId::SideStep}) {
     SynthParams p = small(id);

@@ -168,9 +168,12 @@ core::Result<SynthOutput> render_sequence(const SynthParams& params) {
     out.truth.occluders.push_back(std::move(t));
   }
 
-  out.frames.resize(static_cast<std::size_t>(params.frames));
-  for (int f = 0; f < params.frames; ++f) {
-    SynthFrame& frame = out.frames[static_cast<std::size_t>(f)];
+  // Each frame's pose, noise and exposure are functions of its index alone,
+  // so the capture frame rendered alone is the one of the whole sequence.
+  const int first = params.capture_frame_only ? capture : 0;
+  out.frames.resize(static_cast<std::size_t>(params.frames - first));
+  for (int f = first; f < params.frames; ++f) {
+    SynthFrame& frame = out.frames[static_cast<std::size_t>(f - first)];
     frame.pose = frame_pose(params, scenario, f);
     scene.primitives = build_body(params.body, frame.pose, placement);
     cast_scene(scene, k, 0, hits);

@@ -48,6 +48,12 @@ struct SynthParams {
   double sway_m = 0.03;            // amplitude of the drift
   double sway_deg = 3;             // amplitude of the turn
   int onset_min_pixels = 20;       // an occluder "hides the body" from this many pixels on
+  // Render the capture frame alone (for tests of the geometry stages, which
+  // read nothing else): frames[] then holds that one frame, with index
+  // frames - 1 and the same pose, depth and colour as in the whole sequence;
+  // the occluders' onset_frame and hidden_pixels_per_frame then cover that
+  // frame only. write_synth_output refuses such an output.
+  bool capture_frame_only = false;
   BodyShape body;
   SensorParams sensor;
 };

@@ -163,6 +163,9 @@ std::string truth_json(const SynthParams& p, const SynthOutput& out) {
 }
 
 core::Result<void> write_synth_output(const SynthParams& params, const SynthOutput& out, const fs::path& dir) {
+  if (params.capture_frame_only)
+    return core::fail(core::Errc::InvalidInput,
+                      dir.string() + ": a capture-frame-only render is not a whole recording (capture_frame_only)");
   core::Recording header;
   header.depth_intrinsics = out.intrinsics;
   header.color_intrinsics = out.intrinsics;

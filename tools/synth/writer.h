@@ -29,7 +29,7 @@ std::string truth_json(const SynthParams& params, const SynthOutput& output);
 
 // Writes `output` (rendered from `params`) into `dir` (created if needed; files
 // of an earlier run are overwritten). Errors: Io / InvalidInput from the writers,
-// naming the file.
+// naming the file; InvalidInput for a params.capture_frame_only render.
 core::Result<void> write_synth_output(const SynthParams& params, const SynthOutput& output,
                                       const std::filesystem::path& dir);
 
