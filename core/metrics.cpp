@@ -32,6 +32,22 @@ bool is_occluder(const GroundTruth& truth, std::uint8_t label) noexcept {
   return label < 64 && label != 0 && ((truth.occluder_labels >> label) & 1u);
 }
 
+// True when the face's centroid and its three edge midpoints each project to a
+// pixel the visible truth has depth at, within tol_m of their own depth: the
+// face lies on a real surface, however steep. Depth along the ray, not 3-D
+// distance: on a steep surface it is the larger of the two, so the test errs
+// toward calling a face a curtain.
+bool on_true_surface(const std::array<Vec3, 3>& p, DepthView visible_mm, const Projector& proj, double tol_m) {
+  const Vec3 points[4] = {(p[0] + p[1] + p[2]) / 3.0, (p[0] + p[1]) / 2.0, (p[1] + p[2]) / 2.0, (p[2] + p[0]) / 2.0};
+  for (const Vec3& q : points) {
+    int u = 0, v = 0;
+    if (!proj.pixel(q, u, v)) return false;
+    const std::uint16_t z_mm = visible_mm.at(u, v);
+    if (z_mm == 0 || std::abs(q[2] - z_mm * 1e-3) > tol_m) return false;
+  }
+  return true;
+}
+
 // Distance from p to the surface that a depth image forms as a grid of
 // triangles (two per 2x2 quad of valid, same-layer pixels whose label passes
 // `keep`), searched within `cap_m` of p's projection.
@@ -162,7 +178,7 @@ Result<QualityReport> evaluate_mesh(const Mesh& mesh, const GroundTruth& truth, 
   }
 
   // Faces: area, curtain residue, validity, the paper's metrics in the region.
-  double total_area = 0, curtain_area = 0, slant_sum = 0, irregularity_sum = 0;
+  double total_area = 0, curtain_area = 0, on_surface_area = 0, slant_sum = 0, irregularity_sum = 0;
   int slant_edges = 0;
   std::vector<std::array<int, 3>> triples;
   triples.reserve(mesh.n_faces());
@@ -183,7 +199,10 @@ Result<QualityReport> evaluate_mesh(const Mesh& mesh, const GroundTruth& truth, 
     }
     const double area = face_area(p[0], p[1], p[2]);
     total_area += area;
-    if (occ > 0 && occ < 3 && zmax - zmin > params.layer_gap_m) curtain_area += area;
+    if (occ > 0 && occ < 3 && zmax - zmin > params.layer_gap_m) {
+      (on_true_surface(p, truth.visible_depth_mm, proj, params.curtain_surface_tol_m) ? on_surface_area
+                                                                                     : curtain_area) += area;
+    }
     if (area < 1e-10 || ids[0] == ids[1] || ids[1] == ids[2] || ids[0] == ids[2]) ++report.validity.degenerate_faces;
     const Vec3 normal = (p[1] - p[0]) % (p[2] - p[0]);
     const Vec3 centroid = (p[0] + p[1] + p[2]) / 3.0;
@@ -220,6 +239,7 @@ Result<QualityReport> evaluate_mesh(const Mesh& mesh, const GroundTruth& truth, 
     }
   }
   report.curtain_residue = total_area > 0 ? curtain_area / total_area : 0;
+  report.layer_faces_on_surface = total_area > 0 ? on_surface_area / total_area : 0;
   report.edge_slant_s = slant_edges ? slant_sum / slant_edges : 0;
   report.irregularity_i = report.region_faces ? irregularity_sum / report.region_faces : 0;
   std::sort(triples.begin(), triples.end());
@@ -349,6 +369,7 @@ void print_quality_table(std::FILE* out, std::span<const QualityColumn> columns)
   row("irregularity I (occlusion region)", [](R r) { return r.irregularity_i; }, " %14.4f");
   row("surface gradient F (occlusion region)", [](R r) { return r.surface_gradient_f; }, " %14.4f");
   row("curtain residue (% of area)", [](R r) { return r.curtain_residue * 100; }, " %14.4f");
+  row("  layer-spanning, on the surface (%)", [](R r) { return r.layer_faces_on_surface * 100; }, " %14.4f");
   row("hidden-surface completeness (%)", [](R r) { return r.hidden_completeness * 100; }, " %14.2f");
   row("hidden-surface RMS (mm)", [](R r) { return r.hidden_rms_mm; }, " %14.2f");
   row("hidden-surface median (mm)", [](R r) { return r.hidden_median_mm; }, " %14.2f");

@@ -30,6 +30,12 @@ struct GroundTruth {
 
 struct MetricsParams {
   double layer_gap_m = 0.05;          // curtain residue: a face spanning two layers by more than this
+  // ... that leaves the true surface: a layer-spanning face whose centroid and
+  // edge midpoints all lie within this depth of the visible truth at their
+  // pixels is on a real surface (an elbow, where a forearm joins its own upper
+  // arm), not a curtain. A curtain's midpoint on its occluder-to-body edge lies
+  // half the layer gap (>= 25 mm) from either layer.
+  double curtain_surface_tol_m = 0.015;
   double occluder_layer_tol_m = 0.03; // a vertex is on the occluder when this close to its surface
   double completeness_radius_m = 0.015;
   double distance_cap_m = 0.05;       // distances beyond are counted as this (and as misses)
@@ -55,8 +61,13 @@ struct QualityReport {
   double irregularity_i = 0;
   double surface_gradient_f = 0;
   int region_faces = 0;
-  // Share of the mesh's area in faces joining the occluder and the body behind it.
+  // Share of the mesh's area in faces joining the occluder and the body behind
+  // it: a vertex on the occluder, one off it, their depths more than
+  // layer_gap_m apart, and the face off the true surface (curtain_surface_tol_m).
   double curtain_residue = 0;
+  // Share of the area in faces that span the layers so but lie on the true
+  // surface (not counted in curtain_residue).
+  double layer_faces_on_surface = 0;
   // Share of hidden ground-truth pixels whose 3D point has the mesh within
   // completeness_radius_m.
   double hidden_completeness = 0;

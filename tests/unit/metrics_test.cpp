@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace boothscan::core {
@@ -60,6 +61,35 @@ TEST(EvaluateMesh, FaceJoiningOccluderAndBodyCountsAsCurtainResidue) {
   EXPECT_LT(report->visible_rms_mm, 1.0) << "every vertex lies on the true surface";
   EXPECT_EQ(report->hidden_pixels, 100);
   EXPECT_LT(report->hidden_completeness, 0.5) << "no mesh behind the occluder";
+}
+
+TEST(EvaluateMesh, FaceSpanningTheLayersOnARealSurfaceIsNotACurtain) {
+  // An elbow: right of the occluder square the surface ramps from the
+  // occluder's depth (1.8 m at x = 19) to the body's (2.0 m at x = 25), as a
+  // forearm joins its upper arm. A face along that ramp has a vertex on the
+  // occluder and two on the body, 20 cm apart, yet lies on the surface.
+  Scene scene;
+  auto ramp_z = [](double x) { return 1.8 + 0.2 * std::clamp((x - 19) / 6, 0.0, 1.0); };
+  for (int y = 0; y < Scene::H; ++y)
+    for (int x = 20; x < 25; ++x) scene.visible.at(x, y) = static_cast<std::uint16_t>(std::lround(ramp_z(x) * 1000));
+  Mesh mesh;
+  auto o = mesh.add_vertex(scene.lift(19, 15, ramp_z(19)));
+  auto r0 = mesh.add_vertex(scene.lift(25, 18, ramp_z(25)));
+  auto r1 = mesh.add_vertex(scene.lift(25, 12, ramp_z(25)));
+  mesh.add_face(o, r0, r1);
+  auto report = evaluate_mesh(mesh, scene.truth());
+  ASSERT_TRUE(report) << report.error().message;
+  EXPECT_EQ(report->curtain_residue, 0.0) << "the face lies on the ramp";
+  EXPECT_NEAR(report->layer_faces_on_surface, 1.0, 1e-12) << "... and is counted apart";
+
+  // The same three layers joined across a step (the ramp replaced by the
+  // body's depth): a curtain.
+  for (int y = 0; y < Scene::H; ++y)
+    for (int x = 20; x < 25; ++x) scene.visible.at(x, y) = 2000;
+  report = evaluate_mesh(mesh, scene.truth());
+  ASSERT_TRUE(report) << report.error().message;
+  EXPECT_NEAR(report->curtain_residue, 1.0, 1e-12);
+  EXPECT_EQ(report->layer_faces_on_surface, 0.0);
 }
 
 TEST(EvaluateMesh, FilledPatchBehindOccluderIsCompleteAndAccurate) {
