@@ -104,12 +104,7 @@ TEST_P(TextureRecovery, MeetsTheColourAndOnsetTargets) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Synth, TextureRecovery, ::testing::ValuesIn(test::kTextureCases),
-                         [](const ::testing::TestParamInfo<TextureCase>& p) {
-                           std::string n = test::case_name(p.param) + (p.param.sway ? "_sway" : "");
-                           for (char& ch : n)
-                             if (ch == '-') ch = '_';
-                           return n;
-                         });
+                         [](const ::testing::TestParamInfo<TextureCase>& p) { return test::case_param_name(p.param); });
 
 }  // namespace
 }  // namespace boothscan::core

@@ -11,6 +11,13 @@ namespace boothscan::test {
 
 std::string case_name(const TextureCase& c) { return std::string(synth::scenario_name(c.scenario)); }
 
+std::string case_param_name(const TextureCase& c) {
+  std::string n = case_name(c) + (c.sway ? "_sway" : "");
+  for (char& ch : n)
+    if (ch == '-') ch = '_';
+  return n;
+}
+
 core::CaptureView Recording::capture() const {
   core::CaptureView v;
   v.depth_intrinsics = v.color_intrinsics = out.intrinsics;
@@ -85,6 +92,7 @@ const Recording& recording(const TextureCase& c) {
     std::fprintf(stderr, "synth %s: %s\n", case_name(c).c_str(), out.error().message.c_str());
     return *slot;
   }
+  slot->params = p;
   slot->out = std::move(*out);
   for (const auto& f : slot->out.frames) {
     slot->colors.push_back(f.color.view());

@@ -30,8 +30,10 @@ inline constexpr std::array<TextureCase, 6> kTextureCases{{{synth::ScenarioId::A
                                                           {synth::ScenarioId::SideStep, true}}};
 
 std::string case_name(const TextureCase& c);  // "arm-across"
+std::string case_param_name(const TextureCase& c);  // "arm_across_sway": a gtest parameter name
 
 struct Recording {
+  synth::SynthParams params;  // what `out` was rendered from
   synth::SynthOutput out;
   std::vector<core::ColorView> colors;
   std::vector<core::DepthView> depths;

@@ -12,6 +12,7 @@
 #include "core/image_io.h"
 #include "core/recording.h"
 #include "tests/support/temp_dir.h"
+#include "tools/synth/true_motion.h"
 #include "tools/synth/writer.h"
 
 namespace boothscan::synth {
@@ -148,6 +149,58 @@ TEST(Synth, CaptureFrameAloneIsTheLastFrameOfTheWholeSequence) {
   ASSERT_FALSE(written.has_value()) << "a single-frame render is not a recording of the sequence";
   EXPECT_NE(written.error().message.find("capture_frame_only"), std::string::npos) << written.error().message;
   EXPECT_FALSE(fs::exists(dir / "recording.json"));
+}
+
+TEST(SynthTrueMotion, APointCarriedToAnotherFrameLiesOnThatFramesSurface) {
+  SynthParams p = small(ScenarioId::ArmAcross);
+  p.width = 320;
+  p.height = 240;
+  p.sway = true;
+  p.sway_m = 0.1;  // a large drift, so that the point does move
+  const SynthOutput out = render_ok(p);
+  auto motion = TrueMotion::make(p, out);
+  ASSERT_TRUE(motion.has_value()) << motion.error().message;
+  const int capture = out.truth.capture_frame;
+  const core::Intrinsics& k = out.intrinsics;
+  Scene first;
+  first.primitives = build_body(p.body, out.frames[0].pose, Placement{p.distance_m, p.camera_height_m});
+  int checked = 0, moved = 0;
+  long colour_moved = 0, colour_unmoved = 0;
+  for (int y = 0; y < p.height; y += 3)
+    for (int x = 0; x < p.width; x += 3) {
+      const auto here = motion->pixel_in_frame(x, y, capture);
+      ASSERT_EQ(here.has_value(), out.truth.hidden_labels.at(x, y) != 0) << x << "," << y;
+      if (!here) continue;
+      EXPECT_NEAR(here->pixel[0], x, 1e-6);
+      EXPECT_NEAR(here->pixel[1], y, 1e-6);
+      EXPECT_EQ(static_cast<int>(here->part), out.truth.hidden_labels.at(x, y));
+      // Torso points away from every limb: frame 0 sees them at the moved
+      // pixel, at the moved depth.
+      const auto there = motion->pixel_in_frame(x, y, 0);
+      ASSERT_TRUE(there.has_value());
+      if (there->part != Part::Torso) continue;
+      const int u = static_cast<int>(std::lround(there->pixel[0])), v = static_cast<int>(std::lround(there->pixel[1]));
+      if (u < 0 || v < 0 || u >= p.width || v >= p.height) continue;
+      const Hit seen = cast_pixel(first, k, u, v, 0);
+      if (seen.id >= first.primitives.size() || first.primitives[seen.id].part != Part::Torso) continue;
+      ++checked;
+      moved += std::hypot(there->pixel[0] - x, there->pixel[1] - y) > 2;
+      // Within the depth change of the half pixel the rounding moves it.
+      EXPECT_NEAR(seen.z_m, there->z_m, 0.02) << "capture pixel " << x << "," << y << " -> frame 0 " << u << "," << v;
+      // The shirt's stripes move with the point: frame 0's colour there is the
+      // capture frame's, which it is not at the unmoved pixel.
+      if (out.truth.labels.at(x, y) != static_cast<std::uint8_t>(Part::Torso)) continue;
+      auto l1 = [](core::Bgr8 a, core::Bgr8 b) { return std::abs(a.b - b.b) + std::abs(a.g - b.g) + std::abs(a.r - b.r); };
+      const core::Bgr8 c = out.frames[static_cast<std::size_t>(capture)].color.at(x, y);
+      colour_moved += l1(out.frames[0].color.at(u, v), c);
+      colour_unmoved += l1(out.frames[0].color.at(x, y), c);
+    }
+  EXPECT_GT(checked, 80);
+  EXPECT_GT(moved, checked / 2) << "a 10-cm drift moves the torso by pixels";
+  EXPECT_LT(colour_moved, colour_unmoved / 2) << "frame 0 shows the same stripes at the moved pixels";
+
+  p.capture_frame_only = true;
+  EXPECT_FALSE(TrueMotion::make(p, render_ok(p)).has_value()) << "one frame is no sequence";
 }
 
 TEST(Synth, OcclusionOnsetIsInsideTheSequenceAndTheOccluderCoversTheTorso) {
