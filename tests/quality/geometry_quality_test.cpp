@@ -56,10 +56,11 @@ TEST_P(GeometryQuality, MeetsTheCurtainCompletenessAccuracyAndValidityTargets) {
   const Case c = GetParam();
   const GeometryRun r = reconstruct_and_evaluate(c);
   const QualityReport& q = r.report;
-  std::printf("geometry %-34s residue %6.3f %% (on the surface %5.3f %%)  hidden %6.2f %% RMS %6.2f mm  visible RMS %5.2f mm  holes %d/%d  "
-              "valid %s\n",
-              case_name(c).c_str(), q.curtain_residue * 100, q.layer_faces_on_surface * 100, q.hidden_completeness * 100, q.hidden_rms_mm,
-              q.visible_rms_mm, r.stats.holes_filled, r.stats.holes, q.validity.valid() ? "yes" : "no");
+  std::printf("geometry %-34s residue %6.3f %% (on the surface %5.3f %%)  hidden %6.2f %% RMS %6.2f mm  "
+              "visible RMS %5.2f mm  holes %d/%d  valid %s\n",
+              case_name(c).c_str(), q.curtain_residue * 100, q.layer_faces_on_surface * 100,
+              q.hidden_completeness * 100, q.hidden_rms_mm, q.visible_rms_mm, r.stats.holes_filled, r.stats.holes,
+              q.validity.valid() ? "yes" : "no");
   EXPECT_LE(q.curtain_residue, 0.001) << "curtain residue, share of the area";
   EXPECT_GE(q.hidden_completeness, 0.95) << "hidden-surface completeness";
   EXPECT_LE(q.hidden_rms_mm, 10.0) << "hidden-surface RMS";
