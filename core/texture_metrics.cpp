@@ -47,7 +47,8 @@ bool near_label_edge(const GreyView& labels, int x, int y, int margin) {
 }  // namespace
 
 Result<TextureQuality> evaluate_recovery(const Tracker& track, std::span<const ColorView> colors,
-                                         const TextureTruth& truth, const TextureMetricsParams& params) {
+                                         const TextureTruth& truth, const TextureMetricsParams& params,
+                                         const RecoveryPoint& where) {
   const Intrinsics& k = truth.intrinsics;
   const int w = k.width, h = k.height;
   auto sized = [&](const auto& v) { return !v.empty() && v.width == w && v.height == h; };
@@ -71,7 +72,7 @@ Result<TextureQuality> evaluate_recovery(const Tracker& track, std::span<const C
       float fx = 0, fy = 0;
       if (!track.recovered_pixel(x, y, frame, fx, fy) || static_cast<std::size_t>(frame) >= colors.size()) continue;
       const ColorView& img = colors[static_cast<std::size_t>(frame)];
-      if (img.empty()) continue;
+      if (img.empty() || (where && !where(x, y, frame, fx, fy))) continue;
       const OpenMesh::Vec2f uv = pixel_to_uv(fx, fy, img.width, img.height);
       const Sample s = sample_bilinear(img, uv[0], uv[1]);
       const Bgr8 t = truth.hidden_color.at(x, y), o = truth.visible_color.at(x, y);

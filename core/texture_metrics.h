@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -58,10 +59,6 @@ struct TextureMetricsParams {
   int edge_margin_px = 1;  // pixels this near a label change are skipped (antialiasing of the truth)
 };
 
-// Rasterises `mesh` (camera frame, metres) into the truth's grid and samples
-// every face's texture (bilinear) at its interpolated UV. Errors: InvalidInput
-// (missing truth images, sizes disagreeing with the intrinsics, texturing spans
-// shorter than the faces).
 // The recovered region measured independently of the geometry: at every
 // ground-truth hidden pixel (as in evaluate_texture) the colour the recovery
 // rule of the last `track.run()` gives there (Tracker::recovered_pixel: the
@@ -70,8 +67,17 @@ struct TextureMetricsParams {
 // recovered_px (pixels the rule gave a colour) and hidden_truth_px of the
 // result; the visible fields stay 0. The colour frames are registered to the
 // truth's grid. Errors: InvalidInput (missing truth images).
+//
+// `where`, when given, sees each pixel the rule gave a colour (its frame and
+// point in that frame's colour pixels) before it is sampled: it may move the
+// point, or return false to leave the pixel out of recovered_* and the
+// occluder-like share (it stays in hidden_truth_px). So another registration
+// is measured on the same pixels by the same rules
+// (tests/quality/sway_registration_test.cpp: synth's true motion).
+using RecoveryPoint = std::function<bool(int x, int y, int frame, float& fx, float& fy)>;
 Result<TextureQuality> evaluate_recovery(const Tracker& track, std::span<const ColorView> colors,
-                                         const TextureTruth& truth, const TextureMetricsParams& params = {});
+                                         const TextureTruth& truth, const TextureMetricsParams& params = {},
+                                         const RecoveryPoint& where = {});
 
 // The truth occluder (index into truth.occluder_parts) in front of hidden
 // region `hole` of `mesh` (part >= 0: its faces with face_part[idx] == part,
@@ -93,6 +99,10 @@ std::vector<int> onsets_per_truth_occluder(const Mesh& mesh, const Tracker& trac
 Result<TextureReport> evaluate_scan_texture(const Mesh& mesh, const MeshTexturing& texturing, const Tracker& track,
                                             std::span<const ColorView> colors, const TextureTruth& truth);
 
+// Rasterises `mesh` (camera frame, metres) into the truth's grid and samples
+// every face's texture (bilinear) at its interpolated UV. Errors: InvalidInput
+// (missing truth images, sizes disagreeing with the intrinsics, texturing spans
+// shorter than the faces).
 Result<TextureQuality> evaluate_texture(const Mesh& mesh, const MeshTexturing& texturing, const TextureTruth& truth,
                                         const TextureMetricsParams& params = {});
 

@@ -42,9 +42,8 @@ struct Measured {
 
 Measured measure(const TextureCase& c) {
   const test::Recording& rec = test::recording(c);
-  static Reconstructor reconstructor{Limits{}};
   Measured m;
-  auto model = reconstructor.run(rec.capture());
+  auto model = test::reconstructor().run(rec.capture());
   EXPECT_TRUE(model.has_value()) << (model ? "" : model.error().message);
   if (!model) return m;
   m.stats = *model->stats;

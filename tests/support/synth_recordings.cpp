@@ -79,6 +79,11 @@ core::TextureTruth Recording::truth() const {
   return t;
 }
 
+core::Reconstructor& reconstructor() {
+  static core::Reconstructor shared{core::Limits{}};
+  return shared;
+}
+
 const Recording& recording(const TextureCase& c) {
   static std::map<std::pair<int, bool>, std::unique_ptr<Recording>> cache;
   auto& slot = cache[{static_cast<int>(c.scenario), c.sway}];

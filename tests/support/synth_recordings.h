@@ -58,6 +58,10 @@ struct GeometryRun {
 };
 GeometryRun reconstruct_capture_frame(const synth::SynthParams& params, bool use_background);
 
+// One Reconstructor with the default Limits for the process (a few hundred
+// MB of fixed buffers: the texture cases share it). Not for threads.
+core::Reconstructor& reconstructor();
+
 // Rendered on first use (30 frames, 640x480, default noise, seed 1), then
 // cached for the life of the process. Aborts the test (ADD_FAILURE) and
 // returns an empty recording if synth fails.

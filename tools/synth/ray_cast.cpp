@@ -176,4 +176,12 @@ Vec3 surface_normal(const Primitive& p, Vec3 x) {
   return normalized(x - (p.a + h * ba));
 }
 
+PrimitiveMask mask_of(const std::vector<Primitive>& primitives, const std::vector<Part>& parts) {
+  PrimitiveMask m = 0;
+  for (std::size_t i = 0; i < primitives.size() && i < kMaxPrimitives; ++i)
+    for (Part p : parts)
+      if (primitives[i].part == p) m |= PrimitiveMask{1} << i;
+  return m;
+}
+
 }  // namespace boothscan::synth

@@ -38,6 +38,9 @@ struct Scene {
 // Bit i set = primitive i is left out of the cast (hidden-surface renders).
 using PrimitiveMask = std::uint32_t;
 
+// The primitives (of the first kMaxPrimitives) whose part is one of `parts`.
+PrimitiveMask mask_of(const std::vector<Primitive>& primitives, const std::vector<Part>& parts);
+
 struct Hit {
   float z_m = std::numeric_limits<float>::infinity();
   std::uint8_t id = kHitNone;  // primitive index, kHitWall, kHitFloor or kHitNone

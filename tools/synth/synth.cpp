@@ -46,14 +46,6 @@ core::Result<void> check(bool ok, const char* what, double value, const char* ra
   return fail(Errc::InvalidInput, std::string("synth: ") + what + " = " + num(value) + " is out of range (" + range + ")");
 }
 
-PrimitiveMask mask_of(const std::vector<Primitive>& prims, const std::vector<Part>& parts) {
-  PrimitiveMask m = 0;
-  for (std::size_t i = 0; i < prims.size() && i < kMaxPrimitives; ++i)
-    for (Part p : parts)
-      if (prims[i].part == p) m |= PrimitiveMask{1} << i;
-  return m;
-}
-
 Part part_of(const Scene& scene, const Hit& hit) {
   return hit.id < scene.primitives.size() ? scene.primitives[hit.id].part : Part::Background;
 }

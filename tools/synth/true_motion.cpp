@@ -1,6 +1,5 @@
 #include "tools/synth/true_motion.h"
 
-#include <algorithm>
 #include <string>
 
 namespace boothscan::synth {
@@ -15,10 +14,7 @@ core::Result<TrueMotion> TrueMotion::make(const SynthParams& params, const Synth
   const Placement placement{params.distance_m, params.camera_height_m};
   for (const SynthFrame& f : output.frames) m.frames_.push_back(build_body(params.body, f.pose, placement));
   m.capture_.primitives = m.frames_.back();
-  for (std::size_t i = 0; i < m.capture_.primitives.size(); ++i)
-    for (const OccluderTruth& o : output.truth.occluders)
-      if (std::find(o.parts.begin(), o.parts.end(), m.capture_.primitives[i].part) != o.parts.end())
-        m.occluders_ |= PrimitiveMask{1} << i;
+  for (const OccluderTruth& o : output.truth.occluders) m.occluders_ |= mask_of(m.capture_.primitives, o.parts);
   return m;
 }
 
