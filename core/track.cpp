@@ -609,11 +609,32 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
       }
       region_roi_[k] = x1 >= x0 ? cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1) : cv::Rect();
     }
-    // Isolated: pixels beyond the roi count as outside the mask, whatever an
+    // What follows (erosion, grey levels, corners, the body ring) works only
+    // around the mask: its bounding box grown by the ring's reach and the
+    // corner search's 3-pixel read. Nothing there depends on the part
+    // search's wider pad, which only the flood above needs: the mask is 0
+    // beyond, so are its erosion and (past the ring's reach) its dilation.
+    int mx0 = roi.width, my0 = roi.height, mx1 = -1, my1 = -1;
+    for (int y = 0; y < roi.height; ++y) {
+      const std::uint8_t* mk = mask.ptr<std::uint8_t>(y);
+      for (int x = 0; x < roi.width; ++x)
+        if (mk[x]) mx0 = std::min(mx0, x), mx1 = std::max(mx1, x), my0 = std::min(my0, y), my1 = std::max(my1, y);
+    }
+    if (mx1 < 0) {
+      holes_[k].features = 0;
+      holes_[k].border_features = 0;
+      continue;
+    }
+    const int reach = std::max({params.ring_outer_px, params.ring_inner_px, params.footprint_erode_px, 0}) + 4;
+    const cv::Rect work = cv::Rect(roi.x + mx0 - reach, roi.y + my0 - reach, mx1 - mx0 + 1 + 2 * reach,
+                                   my1 - my0 + 1 + 2 * reach) & roi;
+    const cv::Rect in_roi(work.x - roi.x, work.y - roi.y, work.width, work.height);
+    cv::Mat wmask = mask(in_roi), weroded = eroded(in_roi), wring = ring(in_roi);
+    // Isolated: pixels beyond the work area count as outside the mask, whatever an
     // earlier hole or capture left in the buffer there.
-    cv::erode(mask, eroded, erode_kernel_, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED, cv::Scalar(0));
-    bgr_to_grey(capture_color_, roi, grey);
-    const int nc = corner_selector_.select(grey, roi, grey_view(eroded), max_feat, params.feature_quality,
+    cv::erode(wmask, weroded, erode_kernel_, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED, cv::Scalar(0));
+    bgr_to_grey(capture_color_, work, grey);
+    const int nc = corner_selector_.select(grey, work, grey_view(weroded), max_feat, params.feature_quality,
                                            params.feature_min_distance_px, corners_);
     for (int j = 0; j < nc; ++j) {
       const std::size_t i = static_cast<std::size_t>(nf++);
@@ -624,22 +645,22 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
 
     // The body ring: near the part and the hole, off every occluding part, at
     // the hidden surface's depth (not the arm in front, not the wall behind).
-    if (auto r = dilation_.run(mask, ring, ring_outer_kernel_); !r)
+    if (auto r = dilation_.run(wmask, wring, ring_outer_kernel_); !r)
       return fail(r.error().code, "track: body ring (ring_outer_px " + std::to_string(params.ring_outer_px) +
                                       "): " + r.error().message);
-    if (auto r = dilation_.run(mask, eroded, ring_inner_kernel_); !r)
+    if (auto r = dilation_.run(wmask, weroded, ring_inner_kernel_); !r)
       return fail(r.error().code, "track: inner ring (ring_inner_px " + std::to_string(params.ring_inner_px) +
                                       "): " + r.error().message);
-    for (int y = 0; y < roi.height; ++y) {
-      std::uint8_t* r = ring.ptr<std::uint8_t>(y);
-      const std::uint8_t* near_part = eroded.ptr<std::uint8_t>(y);
-      const std::uint8_t* in = inner.ptr<std::uint8_t>(y + roi.y) + roi.x;
-      const float* z = zvis.ptr<float>(y + roi.y) + roi.x;
-      for (int x = 0; x < roi.width; ++x)
+    for (int y = 0; y < work.height; ++y) {
+      std::uint8_t* r = wring.ptr<std::uint8_t>(y);
+      const std::uint8_t* near_part = weroded.ptr<std::uint8_t>(y);
+      const std::uint8_t* in = inner.ptr<std::uint8_t>(y + work.y) + work.x;
+      const float* z = zvis.ptr<float>(y + work.y) + work.x;
+      for (int x = 0; x < work.width; ++x)
         if (r[x] && (near_part[x] || in[x] || !at_body_depth(k, z[x]))) r[x] = 0;
     }
     if (max_border > 0) {
-      const int found = corner_selector_.select(grey, roi, grey_view(ring), max_border, params.feature_quality,
+      const int found = corner_selector_.select(grey, work, grey_view(wring), max_border, params.feature_quality,
                                                 params.feature_min_distance_px, corners_);
       for (int j = 0; j < found; ++j) {
         const cv::Point2f q = corners_[static_cast<std::size_t>(j)];
