@@ -134,12 +134,23 @@ struct TrackParams {
   // Default measured on the synth scenarios (tests/quality/texture_quality_test.cpp
   // prints the comparison).
   SourceRule rule = SourceRule::Visibility;  // config: core.track.source_rule
-  int max_features = 40;                // per hole, on the occluding part (at most kMaxHoleFeatures)
+  // Per hole, on the occluding part (at most kMaxHoleFeatures). Measured on
+  // the 36 recordings of tools/texture_seeds.sh: 24 gives the same figures
+  // as 40 (the onsets and every colour row) in 10-20 % less tracking time on
+  // one and two occluders; 16 loses 6 of both-arms' 24 onsets.
+  int max_features = 24;
   int max_border_features = 80;         // per hole, on the body around it (at most kMaxBorderFeatures)
   double feature_quality = 0.01;        // corner score relative to the best (goodFeaturesToTrack's qualityLevel)
   double feature_min_distance_px = 4;
-  int window_px = 21;                   // LK window (odd; an even value takes the next odd)
-  int pyramid_levels = 2;               // LK max level (2 reaches 21 / 2 x 4 = 40 px, past the 32-px search margin)
+  int window_px = 21;                   // LK window of the part's features (odd; an even value takes the next odd)
+  // LK window of the border features (sway). Their ring starts ring_inner_px
+  // from the footprint, so a wide window reaches over the occluding part,
+  // which moves otherwise. Measured on the 36 recordings of
+  // tools/texture_seeds.sh (occluder-like mean, all / both-arms with sway /
+  // arm-across with sway): 21 px 1.22 / 2.65 / 1.21 %, 19 px 1.17 / 2.00 /
+  // 1.24 %, 17 px 1.21 / 2.06 / 1.63 %, 15 px 1.26 / 2.31 / 1.45 %.
+  int sway_window_px = 19;
+  int pyramid_levels = 2;               // LK max level (2 reaches 21 / 2 x 4 = 40 px, past the 16-px search margin)
   float max_track_error = 30.f;         // LK error (mean abs difference) above this = lost
   int footprint_erode_px = 3;           // features at least this far inside the footprint
   int ring_inner_px = 6, ring_outer_px = 24;  // body ring around the footprint for sway
