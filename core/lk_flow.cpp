@@ -318,29 +318,43 @@ BOOTHSCAN_LK_VECTORISE void interpolate_derivative(const std::int16_t* p, int st
   for (int o = stride - 1; o < count; o += stride) val[o] = 0;
 }
 
-// The structure tensor sums of the window (each product below 2^24: int32;
-// the sums in int64).
+// Window sums are taken in blocks of kSumBlock values in int32, each block
+// added to an int64: exact (a block of products below 2^25 stays below
+// 2^30), and the vectoriser then works on twice the lanes it has for int64.
+constexpr int kSumBlock = 32;
+
+// The structure tensor sums of the window (each product below 2^24).
 BOOTHSCAN_LK_VECTORISE void tensor_sums(const std::int16_t* ixv, const std::int16_t* iyv, int count,
                                         std::int64_t& a11, std::int64_t& a12, std::int64_t& a22) noexcept {
   std::int64_t s11 = 0, s12 = 0, s22 = 0;
-  for (int o = 0; o < count; ++o) {
-    const std::int32_t gx = ixv[o], gy = iyv[o];
-    s11 += gx * gx, s12 += gx * gy, s22 += gy * gy;
+  for (int o0 = 0; o0 < count; o0 += kSumBlock) {
+    const int o1 = std::min(count, o0 + kSumBlock);
+    std::int32_t t11 = 0, t12 = 0, t22 = 0;
+    for (int o = o0; o < o1; ++o) {
+      const std::int32_t gx = ixv[o], gy = iyv[o];
+      t11 += gx * gx, t12 += gx * gy, t22 += gy * gy;
+    }
+    s11 += t11, s12 += t12, s22 += t22;
   }
   a11 = s11, a12 = s12, a22 = s22;
 }
 
 // Sums of (j - i) x gx and (j - i) x gy over the window, j interpolated from
-// the next image's patch on the fly (each product below 2^25: int32).
+// the next image's patch on the fly (each product below 2^25).
 BOOTHSCAN_LK_VECTORISE void mismatch_sums(const std::uint8_t* p, int stride, int count, const std::int32_t* wt,
                                           const std::int16_t* ival, const std::int16_t* ixv,
                                           const std::int16_t* iyv, std::int64_t& b1, std::int64_t& b2) noexcept {
   constexpr int shift = kWeightBits - kGreyFracBits;
   std::int64_t s1 = 0, s2 = 0;
-  for (int o = 0; o < count; ++o) {
-    const std::int32_t j = (bilinear(p, o, stride, wt) + (1 << (shift - 1))) >> shift;
-    const std::int32_t d = j - ival[o];
-    s1 += d * ixv[o], s2 += d * iyv[o];
+  for (int o0 = 0; o0 < count; o0 += kSumBlock) {
+    const int o1 = std::min(count, o0 + kSumBlock);
+    std::int32_t t1 = 0, t2 = 0;
+    for (int o = o0; o < o1; ++o) {
+      const std::int32_t j = (bilinear(p, o, stride, wt) + (1 << (shift - 1))) >> shift;
+      const std::int32_t d = j - ival[o];
+      t1 += d * ixv[o], t2 += d * iyv[o];
+    }
+    s1 += t1, s2 += t2;
   }
   b1 = s1, b2 = s2;
 }
