@@ -419,6 +419,38 @@ struct SupportAt {
   bool active() const noexcept { return !depth.empty() && ref_mm > 0 && band_mm > 0; }
 };
 
+// The depths d (mm) with d != 0 and |float(d) - ref_mm| <= band_mm, as the
+// support rule states it, as one interval [lo, hi]: the rounded difference
+// is monotonic in d, so the set is an interval, and its ends are found by
+// bisection on that same float expression (no other rounding to agree with).
+struct DepthRange {
+  std::uint32_t lo = 1, hi = 0;  // empty when lo > hi
+  static DepthRange of(float ref_mm, float band_mm) noexcept {
+    auto above_low = [&](std::uint32_t d) { return static_cast<float>(d) - ref_mm >= -band_mm; };
+    auto below_high = [&](std::uint32_t d) { return static_cast<float>(d) - ref_mm <= band_mm; };
+    DepthRange r;
+    // lo: the first d >= 1 above the low end (65536 when none).
+    std::uint32_t a = 1, b = 65536;
+    while (a < b) {
+      const std::uint32_t m = (a + b) / 2;
+      if (above_low(m)) b = m;
+      else a = m + 1;
+    }
+    r.lo = a;
+    // hi: the last d <= 65535 below the high end (0 when none).
+    a = 0, b = 65535;
+    while (a < b) {
+      const std::uint32_t m = (a + b + 1) / 2;
+      if (below_high(m)) a = m;
+      else b = m - 1;
+    }
+    r.hi = below_high(a) ? a : 0;
+    if (r.lo < 1) r.lo = 1;
+    return r;
+  }
+  bool contains(std::uint16_t d) const noexcept { return d >= lo && d <= hi; }
+};
+
 struct Scratch {
   std::uint8_t grey[kPatch];
   std::int16_t dx[kPatch], dy[kPatch];
@@ -444,17 +476,19 @@ Window prepare_window(const LkPyramid& prev, int level, int win, double px, doub
     // Each value's level-0 pixel (the centre of its 2^level block): the
     // depth is only at level 0.
     const int half = (1 << level) >> 1;
+    const DepthRange in_band = DepthRange::of(support.ref_mm, support.band_mm);
+    int cols[kLkMaxWindowPx + 1];
+    for (int c = 0; c < stride; ++c) cols[c] = clampi(((at.ix + c) << level) + half, 0, support.depth.width - 1);
     int kept = 0;
-    for (int r = 0; r < win; ++r)
+    for (int r = 0; r < win; ++r) {
+      const std::uint16_t* drow = support.depth.row(clampi(((at.iy + r) << level) + half, 0, support.depth.height - 1));
       for (int c = 0; c < stride; ++c) {
         const int o = r * stride + c;
-        const int X = clampi(((at.ix + c) << level) + half, 0, support.depth.width - 1);
-        const int Y = clampi(((at.iy + r) << level) + half, 0, support.depth.height - 1);
-        const std::uint16_t d = support.depth.at(X, Y);
-        keep[o] = d != 0 && std::fabs(static_cast<float>(d) - support.ref_mm) <= support.band_mm ? 1 : 0;
+        keep[o] = in_band.contains(drow[cols[c]]) ? 1 : 0;
         if (!keep[o]) gx[o] = gy[o] = 0;
         kept += keep[o] && c < win;
       }
+    }
     if (kept < win * win / 4) return tw;  // too little of the window on the point's surface
   }
   std::int64_t a11 = 0, a12 = 0, a22 = 0;
