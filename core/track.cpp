@@ -199,6 +199,9 @@ Tracker::Tracker(const Limits& limits)
   vhole_.assign(max_vertices_, 0);
   hole_vertex_start_.assign(max_holes_ + 2, 0);
   hole_vertices_.assign(max_vertices_, 0);
+  hole_face_start_.assign(max_holes_ + 1, 0);
+  hole_face_cursor_.assign(max_holes_, 0);
+  hole_faces_.assign(max_faces_, 0);
   holes_.assign(max_holes_, HoleTrack{});
   hole_roi_.assign(max_holes_, cv::Rect());
   hole_zmin_.assign(max_holes_, 0);
@@ -1249,11 +1252,21 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   n_holes_ = static_cast<std::size_t>(max_hole);
   std::fill_n(face_frame_.begin(), n_faces_, kVisible);
   std::fill_n(face_part_.begin(), n_faces_, 0);
+  // Hidden faces grouped by hole (counting sort, mesh order within a hole):
+  // the per-frame visibility pass visits a hole's faces only. Hole k's are
+  // hole_faces_[hole_face_start_[k - 1], hole_face_start_[k]).
+  std::fill_n(hole_face_start_.begin(), n_holes_ + 1, 0);
   for (auto fh : mesh.faces())
-    if (mesh.data(fh).hole > 0) {
+    if (const int hole = mesh.data(fh).hole; hole > 0) {
       face_frame_[static_cast<std::size_t>(fh.idx())] = kUnseen;
       ++stats.unseen_faces;
+      ++hole_face_start_[static_cast<std::size_t>(hole)];
     }
+  for (std::size_t k = 1; k <= n_holes_; ++k) hole_face_start_[k] += hole_face_start_[k - 1];
+  std::copy_n(hole_face_start_.begin(), n_holes_, hole_face_cursor_.begin());
+  for (auto fh : mesh.faces())
+    if (const int hole = mesh.data(fh).hole; hole > 0)
+      hole_faces_[static_cast<std::size_t>(hole_face_cursor_[static_cast<std::size_t>(hole - 1)]++)] = fh.idx();
   std::fill_n(motion_valid_.begin(), max_holes_ * max_frames_, 0);
   std::fill_n(left_at_.begin(), max_holes_ * max_frames_, -1);
   std::fill_n(overlap_at_.begin(), max_holes_ * max_frames_, -1);
@@ -1459,8 +1472,8 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
       if (rule == SourceRule::Visibility && !depth.empty() && depth.width > 0) {
         if (!fitted) fit_motion(hole, k, slot, params);
         bool left = false;
-        for (auto fh : mesh.faces()) {
-          if (mesh.data(fh).hole != hole) continue;
+        for (int i = hole_face_start_[h]; i < hole_face_start_[h + 1]; ++i) {
+          const Mesh::FaceHandle fh(hole_faces_[static_cast<std::size_t>(i)]);
           const auto fi = static_cast<std::size_t>(fh.idx());
           std::int16_t& ff = face_frame_[fi];
           if (ff >= 0) {

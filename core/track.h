@@ -413,6 +413,9 @@ class Tracker {
   std::vector<std::uint16_t> vhole_;         // hole of the first hidden face using the vertex
   std::vector<int> hole_vertex_start_;       // counting sort of vertices by hole (size max_holes+2)
   std::vector<int> hole_vertices_;
+  std::vector<int> hole_face_start_;         // hidden faces of hole k: hole_faces_[start[k-1], start[k]) (size max_holes+1)
+  std::vector<int> hole_face_cursor_;        // scratch of that counting sort (size max_holes)
+  std::vector<int> hole_faces_;              // face indices, by hole, in mesh order (size max_faces)
 
   // Per hole.
   std::vector<HoleTrack> holes_;
