@@ -15,7 +15,10 @@
 // edge, which the fill creates, and the small notch between them stays open.
 // A run is kept where its two ends are already joined by an edge (the fill
 // could not add the bridge), are copies of one vertex (the same point), or
-// the loop would keep fewer than 3 vertices.
+// the loop would keep fewer than 3 vertices. Then, on the loop that is left,
+// a vertex nearer than both its neighbours by more than near_gap_mm is left
+// out the same way (a spike of another layer: two sides of 4-cm steps within
+// a loop edge's length either way, which no smooth body surface makes).
 //
 // Fixed memory: scratch sized from Limits::max_loop_vertices at construction;
 // trim() allocates nothing.
@@ -57,6 +60,9 @@ class LoopTrimmer {
   BoundaryLoop trim(const Mesh& mesh, const BoundaryLoop& loop, const LoopTrimParams& params, LoopTrimStats& stats);
 
  private:
+  // Leaves the spikes out of vertices_[0, out) (out updated); returns how many.
+  std::size_t leave_out_spikes(const Mesh& mesh, std::size_t& out, double gap_m);
+
   std::vector<Mesh::VertexHandle> vertices_;
   std::vector<std::uint8_t> bridge_after_, near_;
 };

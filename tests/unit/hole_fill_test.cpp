@@ -252,6 +252,48 @@ TEST(HoleFill, ARunOfLoopVerticesOnTheOccluderIsLeftOutAsOne) {
   expect_manifold_and_facing_the_camera(mesh);
 }
 
+TEST(HoleFill, ALoneLoopVertexNearerThanBothNeighboursIsLeftOut) {
+  // Vertex 6 is 30 mm near, under the median test's gap, but its two
+  // neighbours are 30 mm far: a spike of another layer 60 mm in front of
+  // both (the upper arm between the flank above and below a forearm).
+  const Limits limits = test_limits();
+  Mesh mesh;
+  reserve_mesh(mesh, limits);
+  Lifter lifter(limits);
+  const Scene scene;
+  build(scene, Surface{}, lifter, mesh);
+  const Loop loop = hole_loop(mesh);
+  const auto move = [&](Mesh::VertexHandle v, double near_mm) {
+    const auto p = mesh.point(v);
+    mesh.set_point(v, p * ((p[2] - near_mm * 1e-3) / p[2]));
+  };
+  move(loop[5], -30);
+  move(loop[6], 30);
+  move(loop[7], -30);
+  LoopTrimmer trimmer(limits);
+  BoundaryLoop in;
+  in.vertices = loop;
+  LoopTrimStats stats;
+  const BoundaryLoop trimmed = trimmer.trim(mesh, in, LoopTrimParams{}, stats);
+  EXPECT_EQ(stats.vertices_left_out, 1);
+  ASSERT_EQ(trimmed.vertices.size(), loop.size() - 1);
+  EXPECT_EQ(std::count(trimmed.vertices.begin(), trimmed.vertices.end(), loop[6]), 0) << "the spike is still on the loop";
+  const auto at = std::find(trimmed.vertices.begin(), trimmed.vertices.end(), loop[5]) - trimmed.vertices.begin();
+  ASSERT_LT(static_cast<std::size_t>(at) + 1, trimmed.vertices.size());
+  EXPECT_EQ(trimmed.vertices[static_cast<std::size_t>(at) + 1], loop[7]);
+  EXPECT_EQ(trimmed.bridge_after[static_cast<std::size_t>(at)], 1) << "the fill bridges the spike's neighbours";
+  HoleFiller filler(limits);
+  auto filled = filler.fill(mesh, trimmed.vertices, 1, scene.k, HoleFillParams{}, trimmed.bridge_after);
+  ASSERT_TRUE(filled) << filled.error().message;
+  for (auto fh : mesh.vf_range(loop[6])) EXPECT_EQ(mesh.data(fh).hole, 0) << "a filled face on the spike";
+  expect_manifold_and_facing_the_camera(mesh);
+
+  // The same relief without the neighbours' dip: a vertex 30 mm near stays.
+  Mesh flat;
+  const TrimmedFill t = trim_and_fill(flat, 6, 1, 30);
+  EXPECT_EQ(t.stats.vertices_left_out, 0);
+}
+
 TEST(HoleFill, ALoopVertexAFewCentimetresNearIsKept) {
   // Body relief along a loop, not an occluder: under LoopTrimParams::near_gap_mm.
   Mesh mesh;
