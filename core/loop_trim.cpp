@@ -5,6 +5,17 @@
 
 namespace boothscan::core {
 
+namespace {
+
+// The fill adds the bridge a-b as a side of a new face: not where an edge
+// joins them already, nor from a vertex to itself or to a split copy of
+// itself (core/vertex_split: the same point, so the face would be degenerate).
+bool can_bridge(const Mesh& mesh, Mesh::VertexHandle a, Mesh::VertexHandle b) {
+  return a != b && !mesh.find_halfedge(a, b).is_valid() && (mesh.point(a) - mesh.point(b)).sqrnorm() >= 1e-12;
+}
+
+}  // namespace
+
 LoopTrimmer::LoopTrimmer(const Limits& limits) {
   const auto n = static_cast<std::size_t>(std::max(3, limits.max_loop_vertices));
   vertices_.assign(n, Mesh::VertexHandle());
@@ -47,12 +58,7 @@ BoundaryLoop LoopTrimmer::trim(const Mesh& mesh, const BoundaryLoop& loop, const
     while (k + 1 + run < n && near_[(start + k + 1 + run) % n]) ++run;
     if (run > 0) {
       const Mesh::VertexHandle a = loop.vertices[i], b = loop.vertices[(start + k + 1 + run) % n];
-      // The fill adds the bridge a-b as a side of a new face: not where an
-      // edge joins them already, nor from a vertex to itself or to a split
-      // copy of itself (core/vertex_split: the same point, so the face would
-      // be degenerate).
-      if (a == b || mesh.find_halfedge(a, b).is_valid() || (mesh.point(a) - mesh.point(b)).sqrnorm() < 1e-12 ||
-          n - left_out - run < 3) {
+      if (!can_bridge(mesh, a, b) || n - left_out - run < 3) {
         ++stats.runs_kept;
         for (std::size_t r = 1; r <= run; ++r) {
           const std::size_t j = (start + k + r) % n;
@@ -106,8 +112,7 @@ std::size_t LoopTrimmer::leave_out_spikes(const Mesh& mesh, std::size_t& out, do
   for (std::size_t i = 0; i < out; ++i) {
     if (near_[i]) {
       // Its neighbours are kept; the fill bridges them, as for a run above.
-      const Mesh::VertexHandle a = vertices_[kept - 1], b = vertices_[(i + 1) % out];
-      if (a != b && !mesh.find_halfedge(a, b).is_valid() && (mesh.point(a) - mesh.point(b)).sqrnorm() >= 1e-12) {
+      if (can_bridge(mesh, vertices_[kept - 1], vertices_[(i + 1) % out])) {
         bridge_after_[kept - 1] = 1;
         ++left_out;
         continue;

@@ -590,7 +590,9 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
     else part_n_[k] = 0;
     // The hidden region: the hole's footprint and the surface behind its
     // part, at the filled patch's depth where it has one, else the depth of
-    // the visible body around it (surrounding_depth()).
+    // the visible body around it (surrounding_depth()). The mask's own
+    // bounding box (roi-relative, every mask pixel) bounds the work below.
+    int mx0 = roi.width, my0 = roi.height, mx1 = -1, my1 = -1;
     {
       int x0 = fp.x, y0 = fp.y, x1 = fp.x + fp.width - 1, y1 = fp.y + fp.height - 1;
       for (int y = 0; y < roi.height; ++y) {
@@ -600,6 +602,7 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
         float* zh = zhid_buf_.ptr<float>(y + roi.y) + roi.x;
         for (int x = 0; x < roi.width; ++x) {
           if (!mk[x]) continue;
+          mx0 = std::min(mx0, x), mx1 = std::max(mx1, x), my0 = std::min(my0, y), my1 = std::max(my1, y);
           if (static_cast<std::size_t>(reg[x]) != k + 1 ||
               static_cast<std::size_t>(hole_map.ptr<std::uint8_t>(y + roi.y)[x + roi.x]) != k + 1) {
             if (reg[x]) continue;  // another hole's footprint or part
@@ -629,12 +632,6 @@ Result<void> Tracker::pick_features(const Mesh& mesh, const TrackParams& params)
     // corner search's 3-pixel read. Nothing there depends on the part
     // search's wider pad, which only the flood above needs: the mask is 0
     // beyond, so are its erosion and (past the ring's reach) its dilation.
-    int mx0 = roi.width, my0 = roi.height, mx1 = -1, my1 = -1;
-    for (int y = 0; y < roi.height; ++y) {
-      const std::uint8_t* mk = mask.ptr<std::uint8_t>(y);
-      for (int x = 0; x < roi.width; ++x)
-        if (mk[x]) mx0 = std::min(mx0, x), mx1 = std::max(mx1, x), my0 = std::min(my0, y), my1 = std::max(my1, y);
-    }
     if (mx1 < 0) {
       holes_[k].features = 0;
       holes_[k].border_features = 0;
