@@ -84,6 +84,11 @@ void roi_boxes(const cv::Rect& roi, int levels, int window_px, const int* ws, co
   }
 }
 
+// The highest level roi i is built on.
+int roi_top(int levels, std::span<const int> top_levels, std::size_t i) noexcept {
+  return i < top_levels.size() ? clampi(top_levels[i], 0, levels) : levels;
+}
+
 // Bilinear weights of the fractional offsets (a, b), summing to 2^14 exactly.
 void weights(double a, double b, std::int32_t w[4]) noexcept {
   const double one = 1 << kWeightBits;
@@ -128,15 +133,16 @@ LkPyramid::LkPyramid(const LkLimits& limits) : limits_(limits) {
 }
 
 int LkPyramid::grey_area(int width, int height, std::span<const cv::Rect> rois, int levels, int window_px,
-                         std::span<cv::Rect> out) noexcept {
+                         std::span<cv::Rect> out, std::span<const int> top_levels) noexcept {
   if (width <= 0 || height <= 0 || levels < 0 || levels > kLevelCap) return 0;
   int ws[kLevelCap + 1], hs[kLevelCap + 1];
   level_sizes(width, height, levels, ws, hs);
   int n = 0;
-  for (const cv::Rect& roi : rois) {
+  for (std::size_t i = 0; i < rois.size(); ++i) {
+    const cv::Rect& roi = rois[i];
     if (Box::of(roi).clipped(width, height).empty() || static_cast<std::size_t>(n) >= out.size()) continue;
     Box grey[kLevelCap + 1], der[kLevelCap + 1];
-    roi_boxes(roi, levels, window_px, ws, hs, grey, der);
+    roi_boxes(roi, roi_top(levels, top_levels, i), window_px, ws, hs, grey, der);
     out[static_cast<std::size_t>(n++)] = grey[0].rect();
   }
   return n;
@@ -144,7 +150,8 @@ int LkPyramid::grey_area(int width, int height, std::span<const cv::Rect> rois, 
 
 // Integer only: the vectoriser may take its loops (see interpolate_rows).
 BOOTHSCAN_LK_VECTORISE Result<void> LkPyramid::build(GreyView grey, std::span<const cv::Rect> rois,
-                                                                            int levels, int window_px) {
+                                                                            int levels, int window_px,
+                                                                            std::span<const int> top_levels) {
   if (grey.width > limits_.max_width || grey.height > limits_.max_height)
     return fail(Errc::LimitExceeded, "lk pyramid: image " + std::to_string(grey.width) + "x" +
                                          std::to_string(grey.height) + " beyond core.limits.max_width/max_height");
@@ -162,17 +169,19 @@ BOOTHSCAN_LK_VECTORISE Result<void> LkPyramid::build(GreyView grey, std::span<co
   level_sizes(grey.width, grey.height, levels, ws, hs);
   for (int l = 0; l <= levels; ++l) w_[static_cast<std::size_t>(l)] = ws[l], h_[static_cast<std::size_t>(l)] = hs[l];
   const std::size_t mr = static_cast<std::size_t>(limits_.max_rois);
-  for (const cv::Rect& roi : rois) {
+  for (std::size_t ri = 0; ri < rois.size(); ++ri) {
+    const cv::Rect& roi = rois[ri];
     if (Box::of(roi).clipped(grey.width, grey.height).empty()) continue;
     if (n_rois_ >= limits_.max_rois)
       return fail(Errc::LimitExceeded, "lk pyramid: more than " + std::to_string(limits_.max_rois) +
                                            " regions (core.limits.max_holes)");
+    const int top = roi_top(levels, top_levels, ri);
     Box gb[kLevelCap + 1], db[kLevelCap + 1];
-    roi_boxes(roi, levels, window_px, ws, hs, gb, db);
+    roi_boxes(roi, top, window_px, ws, hs, gb, db);
     const std::size_t r = static_cast<std::size_t>(n_rois_++);
     for (int l = 0; l <= levels; ++l) {
-      grey_rect_[static_cast<std::size_t>(l) * mr + r] = gb[l].rect();
-      der_rect_[static_cast<std::size_t>(l) * mr + r] = db[l].rect();
+      grey_rect_[static_cast<std::size_t>(l) * mr + r] = l <= top ? gb[l].rect() : cv::Rect();
+      der_rect_[static_cast<std::size_t>(l) * mr + r] = l <= top ? db[l].rect() : cv::Rect();
     }
     // Level 0: the caller's grey levels.
     {
@@ -183,7 +192,7 @@ BOOTHSCAN_LK_VECTORISE Result<void> LkPyramid::build(GreyView grey, std::span<co
     }
     // Coarser levels: [1 4 6 4 1] x [1 4 6 4 1] / 256 on even pixels, rounded.
     // Sums stay below 2^16: exact in int32.
-    for (int l = 1; l <= levels; ++l) {
+    for (int l = 1; l <= top; ++l) {
       const std::size_t lu = static_cast<std::size_t>(l);
       const std::uint8_t* src = img_[lu - 1].data();
       std::uint8_t* dst = img_[lu].data();
@@ -218,7 +227,7 @@ BOOTHSCAN_LK_VECTORISE Result<void> LkPyramid::build(GreyView grey, std::span<co
       }
     }
     // Scharr derivatives (|d| <= 16 x 255: int16).
-    for (int l = 0; l <= levels; ++l) {
+    for (int l = 0; l <= top; ++l) {
       const std::size_t lu = static_cast<std::size_t>(l);
       const std::uint8_t* img = img_[lu].data();
       const int st = stride_[lu], w = ws[l], h = hs[l];

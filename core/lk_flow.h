@@ -69,13 +69,18 @@ class LkPyramid {
   // Allocates nothing. Errors: LimitExceeded (image beyond the LkLimits,
   // levels outside 0..max_levels, more than max_rois non-empty rois),
   // InvalidInput (window even or outside 3..kLkMaxWindowPx).
-  Result<void> build(GreyView grey, std::span<const cv::Rect> rois, int levels, int window_px);
+  // `top_levels` (empty, or one per roi): roi i is built on levels
+  // 0..min(top_levels[i], levels) only, for points searched from no coarser
+  // level (a guess on level 0); the coarser levels of other rois still
+  // cover what they cover.
+  Result<void> build(GreyView grey, std::span<const cv::Rect> rois, int levels, int window_px,
+                     std::span<const int> top_levels = {});
 
   // The level-0 rectangles of `grey` that build() with these arguments reads,
   // one per non-empty roi, into `out` (size >= rois.size()); returns the
   // count. Callers converting colour to grey only where needed convert these.
   static int grey_area(int width, int height, std::span<const cv::Rect> rois, int levels, int window_px,
-                       std::span<cv::Rect> out) noexcept;
+                       std::span<cv::Rect> out, std::span<const int> top_levels = {}) noexcept;
 
   int levels() const noexcept { return levels_; }
   int width(int level = 0) const noexcept { return w_[static_cast<std::size_t>(level)]; }

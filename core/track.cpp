@@ -103,7 +103,8 @@ constexpr std::size_t kBorderTemplateValues = std::size_t{1} << 20;
 constexpr float kNoGuess = std::numeric_limits<float>::quiet_NaN();  // LkGuess: search from the point
 
 LkLimits lk_limits(const Limits& l) {
-  return LkLimits{std::max(1, l.max_width), std::max(1, l.max_height), kLkMaxLevels, std::max(1, l.max_holes)};
+  // Up to three pyramid areas per hole (build_pyramid()).
+  return LkLimits{std::max(1, l.max_width), std::max(1, l.max_height), kLkMaxLevels, 3 * std::max(1, l.max_holes)};
 }
 int lk_window(int window_px) { return std::clamp(window_px | 1, 3, kLkMaxWindowPx); }
 int lk_levels(const TrackParams& p) { return std::clamp(p.pyramid_levels, 0, kLkMaxLevels); }
@@ -123,10 +124,11 @@ LkParams sway_lk_params(const TrackParams& p) {
   return lp;
 }
 
+void grow_box(cv::Rect& box, const cv::Rect& q) {
+  if (q.area() > 0) box = box.area() == 0 ? q : (box | q);
+}
 void grow_box(cv::Rect& box, const cv::Point2f& p) {
-  const int x = static_cast<int>(std::floor(p.x)), y = static_cast<int>(std::floor(p.y));
-  const cv::Rect q(x, y, 2, 2);
-  box = box.area() == 0 ? q : (box | q);
+  grow_box(box, cv::Rect(static_cast<int>(std::floor(p.x)), static_cast<int>(std::floor(p.y)), 2, 2));
 }
 
 float median_of(std::vector<float>& v, std::size_t n) {
@@ -189,8 +191,9 @@ Tracker::Tracker(const Limits& limits)
   queue_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
   pyramid_.reserve(3);
   for (int i = 0; i < 3; ++i) pyramid_.emplace_back(lk_limits(limits));
-  lk_rois_.assign(max_holes_, cv::Rect());
-  grey_rois_.assign(max_holes_, cv::Rect());
+  lk_rois_.assign(3 * max_holes_, cv::Rect());
+  lk_tops_.assign(3 * max_holes_, 0);
+  grey_rois_.assign(3 * max_holes_, cv::Rect());
   border_box_.assign(max_holes_, cv::Rect());
   face_frame_.assign(max_faces_, kVisible);
   face_first_.assign(max_faces_, kVisible);
@@ -442,27 +445,58 @@ bool Tracker::at_body_depth(std::size_t k, float z_m) const noexcept {
 // The grey levels and pyramid of `color` around each hole's points: its
 // features (the capture frame's, or the alive ones where the last frame put
 // them) and its border features (capture positions and where they were last
-// tracked), only there: the cost follows the holes, not the frame.
-bool Tracker::build_pyramid(const ColorView& color, int slot, bool capture_points, const TrackParams& params) {
+// tracked), only there: the cost follows the holes, not the frame. Each area
+// is built on the levels its points are searched on: the coarse levels need
+// a grey area 2^levels x (window / 2 + 2) px wider on every side, and the
+// border features, found in the frame before, are searched on level 0 only.
+// Measured: 6-8 % off the texture stage, every output byte the same.
+bool Tracker::build_pyramid(const ColorView& color, int slot, int frame, int n_processed, const TrackParams& params) {
   const int win = std::max(lk_window(params.window_px), lk_window(params.sway_window_px)), levels = lk_levels(params);
+  const bool capture_points = frame == capture_index_;
+  // The part's features are searched for from part_search_level once two
+  // frames are tracked (prepare_part_search()); here they are also the
+  // previous frame's windows, for the same levels.
+  const int part_top =
+      n_processed >= 2 && params.part_search_level >= 0 ? std::min(levels, params.part_search_level) : levels;
   const cv::Rect image(0, 0, width_, height_);
   int n = 0;
+  auto add = [&](const cv::Rect& box, int top) {
+    if (box.area() == 0) return;
+    const cv::Rect roi = cv::Rect(box.x - kLkSearchMarginPx, box.y - kLkSearchMarginPx, box.width + 2 * kLkSearchMarginPx,
+                                  box.height + 2 * kLkSearchMarginPx) & image;
+    if (roi.area() == 0) return;
+    lk_rois_[static_cast<std::size_t>(n)] = roi;
+    lk_tops_[static_cast<std::size_t>(n++)] = top;
+  };
   for (std::size_t h = 0; h < n_holes_; ++h) {
     if (!capture_points && hole_done_[h]) continue;  // nothing of it is tracked any more
-    cv::Rect box = border_box_[h];
+    // The border features found in the frame after this one are searched
+    // for from there on sway_search_level only (fit_motion()): their area
+    // needs no coarser level. The part's features, and border features
+    // searched from their capture position, take every level.
+    const bool guessed = !capture_points && params.sway_search_level >= 0 && guess_frame_[h] == frame + 1;
+    cv::Rect box = border_box_[h], part, lost;
     for (int i = feat_start_[h]; i < feat_start_[h + 1]; ++i) {
       const auto ui = static_cast<std::size_t>(i);
       if (capture_points) grow_box(box, feat_capture_[ui]);
-      else if (feat_alive_[ui]) grow_box(box, feat_prev_[ui]);
+      else if (feat_alive_[ui]) grow_box(part, feat_prev_[ui]);
     }
-    for (int i = border_start_[h]; i < border_start_[h + 1]; ++i) grow_box(box, border_capture_[static_cast<std::size_t>(i)]);
-    if (box.area() == 0) continue;
-    const cv::Rect roi = cv::Rect(box.x - kLkSearchMarginPx, box.y - kLkSearchMarginPx, box.width + 2 * kLkSearchMarginPx,
-                                  box.height + 2 * kLkSearchMarginPx) & image;
-    if (roi.area() > 0) lk_rois_[static_cast<std::size_t>(n++)] = roi;
+    for (int i = border_start_[h]; i < border_start_[h + 1]; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      grow_box(box, border_capture_[ui]);
+      if (guessed && !std::isfinite(border_guess_[ui].x)) grow_box(lost, border_capture_[ui]);
+    }
+    if (!guessed) {
+      grow_box(box, part);
+      part = cv::Rect();
+    }
+    add(box, guessed ? std::min(levels, params.sway_search_level) : levels);
+    add(part, part_top);
+    add(lost, levels);
   }
   const std::span<const cv::Rect> rois(lk_rois_.data(), static_cast<std::size_t>(n));
-  const int ng = LkPyramid::grey_area(width_, height_, rois, levels, win, grey_rois_);
+  const std::span<const int> tops(lk_tops_.data(), static_cast<std::size_t>(n));
+  const int ng = LkPyramid::grey_area(width_, height_, rois, levels, win, grey_rois_, tops);
   // Overlapping grey areas (two holes side by side) are converted once, as
   // their union where that is no larger than the two.
   int nm = ng;
@@ -481,7 +515,7 @@ bool Tracker::build_pyramid(const ColorView& color, int slot, bool capture_point
   }
   const GreyMutView grey = grey_view(header(grey_buf_[slot], width_, height_));
   for (int i = 0; i < nm; ++i) bgr_to_grey(color, grey_rois_[static_cast<std::size_t>(i)], grey);
-  return pyramid_[static_cast<std::size_t>(slot)].build(grey, rois, levels, win).has_value();
+  return pyramid_[static_cast<std::size_t>(slot)].build(grey, rois, levels, win, tops).has_value();
 }
 
 // The occluding part in front of hole k, as a mask in part_buf_(roi): the
@@ -1332,7 +1366,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
   capture_color_ = capture;
   if (auto r = pick_features(mesh, params); !r) return std::unexpected(r.error());
   for (std::size_t h = 0; h < n_holes_; ++h) border_box_[h] = cv::Rect();
-  build_pyramid(capture, 0, true, params);
+  build_pyramid(capture, 0, c, 0, params);
   border_templates_.prepare(pyramid_[0], {border_capture_.data(), static_cast<std::size_t>(border_start_[n_holes_])},
                             sway_lk_params(params));
   std::copy_n(border_capture_.begin(), border_start_[n_holes_], border_guess_.begin());
@@ -1378,7 +1412,7 @@ Result<TrackStats> Tracker::run_impl(const Mesh& mesh, const FrameSequence& fram
     const ColorView& color = frames.colors[static_cast<std::size_t>(k)];
     if (!usable(color, width_, height_)) continue;
     const int slot = next_slot == 1 ? 2 : 1;
-    build_pyramid(color, slot, false, params);
+    build_pyramid(color, slot, k, n_processed, params);
     ++stats.frames_tracked;
     if (total_feat > 0) {
       const std::size_t un = static_cast<std::size_t>(total_feat);

@@ -63,7 +63,8 @@
 //
 // Features and LK: core/lk_flow (corner selection and pyramidal LK of our
 // own, bit-identical on arm64 and x86-64), pyramids built only around each
-// hole's features: the points' bounding box grown by kLkSearchMarginPx.
+// hole's features: the points' bounding box grown by kLkSearchMarginPx,
+// each on the pyramid levels its points are searched on.
 //
 // Fixed memory: built once from Limits (max_frames, max_width/height,
 // max_triangles, max_holes); run() allocates nothing in this code. OpenCV
@@ -321,7 +322,11 @@ class Tracker {
                                 TrackStats& stats);
   Result<void> pick_features(const Mesh& mesh, const TrackParams& params);
   int build_part(const Mesh& mesh, std::size_t k, const cv::Rect& roi, const TrackParams& params);
-  bool build_pyramid(const ColorView& color, int slot, bool frame_features, const TrackParams& params);
+  // Frame `frame`'s grey levels and pyramid into slot `slot`, around the
+  // points tracked into it (the capture frame: around every feature), each
+  // area on the levels its points are searched on; n_processed frames are
+  // tracked before it.
+  bool build_pyramid(const ColorView& color, int slot, int frame, int n_processed, const TrackParams& params);
   // The occluding parts' LK inputs for the next frame (feat_in_, feat_guess_,
   // feat_ref_mm_), given the n_processed frames tracked so far: lost
   // features and those of finished holes are not tracked (a non-finite point
@@ -399,7 +404,8 @@ class Tracker {
   CornerSelector corner_selector_;
   DiskDilation dilation_;
   LkTemplates border_templates_;     // the capture frame's windows of the border features
-  std::vector<cv::Rect> lk_rois_, grey_rois_;  // per hole: where the points are (+ margin), and its grey area
+  std::vector<cv::Rect> lk_rois_, grey_rois_;  // up to three per hole: where the points are (+ margin), and its grey area
+  std::vector<int> lk_tops_;                   // per lk_rois_: the highest pyramid level it is built on
   std::vector<cv::Rect> border_box_;           // per hole: border features' last tracked bounding box
   cv::Mat erode_kernel_, ring_inner_kernel_, ring_outer_kernel_;
   int kernel_sizes_[3]{-1, -1, -1};

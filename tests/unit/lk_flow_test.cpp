@@ -260,6 +260,49 @@ TEST(LkFlow, RoiTrackingEqualsWholeImageTrackingBitForBit) {
   }
 }
 
+TEST(LkFlow, ARoiBuiltOnLevelZeroOnlyTracksFromALevelZeroGuessAsTheFullPyramidDoes) {
+  const double tx = 1.7, ty = -0.9;
+  const Grey a = render(320, 240, [](int x, int y, double& sx, double& sy) { sx = x, sy = y; });
+  const Grey b = render(320, 240, [&](int x, int y, double& sx, double& sy) { sx = x - tx, sy = y - ty; });
+  const std::vector<cv::Point2f> pts{{100.3f, 90.7f}, {120.f, 110.f}, {112.5f, 84.2f}};
+  const std::vector<cv::Point2f> near{{101.5f, 90.1f}, {121.9f, 109.3f}, {114.0f, 83.0f}};
+  const cv::Rect roi(90, 80, 40, 40);
+  const int level0_only = 0;
+  LkPyramid pa(kLimits), full(kLimits), fine(kLimits);
+  ASSERT_TRUE(pa.build(a.view(), {&kWhole, 1}, 3, 21).has_value());
+  ASSERT_TRUE(full.build(b.view(), {&roi, 1}, 3, 21).has_value());
+  ASSERT_TRUE(fine.build(b.view(), {&roi, 1}, 3, 21, {&level0_only, 1}).has_value());
+  // Level 0 as the full build, and no coarser level at all.
+  EXPECT_TRUE(fine.covers(0, 100, 90, 120, 110, true));
+  for (int l = 1; l <= 3; ++l) {
+    EXPECT_TRUE(full.covers(l, 110 >> l, 100 >> l, 110 >> l, 100 >> l, false)) << "level " << l;
+    EXPECT_FALSE(fine.covers(l, 110 >> l, 100 >> l, 110 >> l, 100 >> l, false)) << "level " << l;
+  }
+  for (int y = 80; y < 120; ++y)
+    for (int x = 90; x < 130; ++x) ASSERT_EQ(fine.dx(0, x, y), full.dx(0, x, y)) << x << ", " << y;
+  // Its grey area is smaller: the coarse levels' downsampling needs none.
+  cv::Rect area_full, area_fine;
+  ASSERT_EQ(LkPyramid::grey_area(320, 240, {&roi, 1}, 3, 21, {&area_full, 1}), 1);
+  ASSERT_EQ(LkPyramid::grey_area(320, 240, {&roi, 1}, 3, 21, {&area_fine, 1}, {&level0_only, 1}), 1);
+  EXPECT_LT(area_fine.area(), area_full.area() / 2);
+  std::vector<cv::Point2f> o1(3), o2(3), o3(3);
+  std::vector<std::uint8_t> s1(3), s2(3), s3(3);
+  std::vector<float> e1(3), e2(3), e3(3);
+  lk_track(pa, full, pts, o1, s1, e1, LkParams{}, LkGuess{near, 0});
+  lk_track(pa, fine, pts, o2, s2, e2, LkParams{}, LkGuess{near, 0});
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    EXPECT_EQ(s1[i], 1);
+    EXPECT_EQ(s2[i], 1);
+    EXPECT_EQ(std::memcmp(&o1[i], &o2[i], sizeof(cv::Point2f)), 0) << "point " << i;
+    EXPECT_EQ(e1[i], e2[i]) << "point " << i;
+    EXPECT_LT(std::hypot(o2[i].x - (pts[i].x + tx), o2[i].y - (pts[i].y + ty)), 0.05) << "point " << i;
+  }
+  // Searched over every level, the coarse windows are outside what was built:
+  // the estimate is carried down rather than read from pixels never made.
+  lk_track(pa, fine, pts, o3, s3, e3, LkParams{});
+  for (std::size_t i = 0; i < pts.size(); ++i) EXPECT_EQ(s3[i], 1) << "point " << i;
+}
+
 TEST(LkFlow, TemplatesTrackAsLkTrackDoesBitForBitKeptOrNot) {
   const Grey a = render(320, 240, [](int x, int y, double& sx, double& sy) { sx = x, sy = y; });
   LkPyramid pa(kLimits), pb(kLimits);
