@@ -23,8 +23,9 @@ SHELL := /bin/bash
 rel_comma := ,
 ifneq ($(SANITIZE),)
 BUILD ?= build/$(or $(if $(findstring fuzzer,$(SANITIZE)),fuzz),$(if $(filter address address$(rel_comma)undefined undefined$(rel_comma)address,$(SANITIZE)),asan),$(if $(filter thread,$(SANITIZE)),tsan),san-$(subst $(rel_comma),-,$(SANITIZE)))
-# -O1 keeps sanitizer reports readable and halves the build time of -O2.
-OPT ?= -O1 -g
+# -O1 keeps sanitizer reports readable and halves the build time of -O2;
+# -g1 (line tables) as below.
+OPT ?= -O1 -g1
 # g++ 12's instrumentation makes -Wmaybe-uninitialized fire inside OpenMesh's
 # and libstdc++'s headers (PropertyT::push_back); the plain build keeps it.
 override CXXFLAGS += $(if $(filter g++%,$(notdir $(CXX))),-Wno-maybe-uninitialized)
@@ -128,7 +129,12 @@ HAVE_LIBCAMERA := $(shell $(PKG_CONFIG) --exists libcamera && echo 1)
 
 # ---------------------------------------------------------------- flags
 CXXSTD := -std=c++2b
-OPT ?= -O2 -g
+# -g1: line tables only, enough for file:line in backtraces, perf and the
+# sanitizers' reports; each object compiles in about three quarters of the
+# time of -g (measured on core/track.cpp, tests/unit/lk_flow_test.cpp and
+# tests/quality/texture_recovery_test.cpp: 6.2 -> 4.7, 6.8 -> 4.8, 5.1 ->
+# 4.0 s). For a debugger's view of variables: make OPT='-O2 -g' (or -O0 -g).
+OPT ?= -O2 -g1
 WARN := -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wno-missing-field-initializers
 # g++ 12 for arm64 (not for x86-64) inlines OpenMesh's PropertyT<Vec3d>::push_back(T())
 # far enough to warn that VectorT's default constructor leaves the value
