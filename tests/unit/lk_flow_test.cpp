@@ -297,10 +297,18 @@ TEST(LkFlow, ARoiBuiltOnLevelZeroOnlyTracksFromALevelZeroGuessAsTheFullPyramidDo
     EXPECT_EQ(e1[i], e2[i]) << "point " << i;
     EXPECT_LT(std::hypot(o2[i].x - (pts[i].x + tx), o2[i].y - (pts[i].y + ty)), 0.05) << "point " << i;
   }
-  // Searched over every level, the coarse windows are outside what was built:
-  // the estimate is carried down rather than read from pixels never made.
+  // Searched over every level, the coarse windows are outside what was built
+  // and are skipped (not read from pixels never made): the estimate is
+  // carried down, so the answer is level 0's from the point itself.
+  std::vector<cv::Point2f> o4(3);
+  std::vector<std::uint8_t> s4(3);
+  std::vector<float> e4(3);
   lk_track(pa, fine, pts, o3, s3, e3, LkParams{});
-  for (std::size_t i = 0; i < pts.size(); ++i) EXPECT_EQ(s3[i], 1) << "point " << i;
+  lk_track(pa, full, pts, o4, s4, e4, LkParams{}, LkGuess{pts, 0});
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    EXPECT_EQ(s3[i], 1) << "point " << i;
+    EXPECT_EQ(std::memcmp(&o3[i], &o4[i], sizeof(cv::Point2f)), 0) << "point " << i;
+  }
 }
 
 TEST(LkFlow, TemplatesTrackAsLkTrackDoesBitForBitKeptOrNot) {
