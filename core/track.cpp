@@ -474,7 +474,9 @@ bool Tracker::build_pyramid(const ColorView& color, int slot, int frame, int n_p
     // for from there on sway_search_level only (fit_motion()): their area
     // needs no coarser level. The part's features, and border features
     // searched from their capture position, take every level.
-    const bool guessed = !capture_points && params.sway_search_level >= 0 && guess_frame_[h] == frame + 1;
+    // (guess_frame_ still holds the last capture's frames while the capture
+    // frame's pyramid is built.)
+    const bool guessed = !capture_points && border_guessed(h, frame, params);
     cv::Rect box = border_box_[h], part, lost;
     for (int i = feat_start_[h]; i < feat_start_[h + 1]; ++i) {
       const auto ui = static_cast<std::size_t>(i);
@@ -768,7 +770,7 @@ bool Tracker::fit_motion(int hole, int frame, int slot, const TrackParams& param
   // there (Scout fits only its source frame; unusable frames are skipped),
   // is searched from the capture position over every level.
   LkGuess guess;
-  if (params.sway_search_level >= 0 && guess_frame_[k] == frame + 1)
+  if (border_guessed(k, frame, params))
     guess = LkGuess{{&border_guess_[static_cast<std::size_t>(b)], un}, params.sway_search_level};
   lk_track(border_templates_, static_cast<std::size_t>(b), pyramid_[static_cast<std::size_t>(slot)],
            {&border_frame_[static_cast<std::size_t>(b)], un}, {lk_status_.data(), un}, {lk_err_.data(), un}, guess);

@@ -335,6 +335,13 @@ class Tracker {
   // the window pixels near their own depth (part_support_band_m). Returns
   // the support for lk_track (empty: every pixel counts).
   LkSupport prepare_part_search(const FrameSequence& frames, int n_processed, const TrackParams& params);
+  // Whether hole k's border features are searched for in `frame` from where
+  // the frame after it found them (on sway_search_level only), not from
+  // their capture position over every level. fit_motion() searches so, and
+  // build_pyramid() builds the levels for it.
+  bool border_guessed(std::size_t k, int frame, const TrackParams& params) const noexcept {
+    return params.sway_search_level >= 0 && guess_frame_[k] == frame + 1;
+  }
   bool fit_motion(int hole, int frame, int pyramid_slot, const TrackParams& params);
   bool on_body(DepthView depth, float u, float v, int hole) const noexcept;
   // Whether the capture pixel at the face's centroid maps nearer a pixel
