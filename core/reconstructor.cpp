@@ -334,7 +334,12 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
 
   // 8. fill
   t = Clock::now();
-  if (params.fill_holes) fill_holes(k);
+  if (params.fill_holes) {
+    fill_holes(k);
+    auto prior = apply_column_prior(mesh, masked.view(), k, params.column_prior);
+    if (!prior) return std::unexpected(prior.error());
+    stats.filled_vertices_from_columns = prior->moved;
+  }
   stats.timings[Stage::Fill] = ms_since(t);
 
   // 9. repair

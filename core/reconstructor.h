@@ -19,6 +19,7 @@
 
 #include "core/adaptive_sample.h"
 #include "core/bridge.h"
+#include "core/column_prior.h"
 #include "core/curtain.h"
 #include "core/depth_filter.h"
 #include "core/error.h"
@@ -49,6 +50,7 @@ struct ReconstructParams {
   BridgeParams bridge;
   LoopTrimParams loop_trim;  // loop vertices on the occluder left out of the fill (loop_trim.h)
   HoleFillParams fill;  // Liepa with refinement and checked fairing (hole_fill.h)
+  ColumnPriorParams column_prior;  // filled depth from the seen surface above and below (column_prior.h)
   RepairParams repair;
   SmoothParams smooth;
   bool fill_holes = true;  // false: leave the holes open (for measurement)
@@ -135,6 +137,7 @@ struct ReconstructStats {
   int holes_left_open = 0;    // fill refused and taken back whole (the mesh is as before there)
   int holes_too_long = 0;     // loops over core.limits.max_loop_vertices, left open (reported)
   int loop_vertices_left_out = 0;  // hole-loop vertices on the occluder the fill went past (LoopTrimParams)
+  int filled_vertices_from_columns = 0;  // filled vertices given the depth above and below them (ColumnPriorParams)
   int occluders = 0;
   int repair_triangles = 0;
   int filled_vertices_pushed_back = 0;  // filled vertices moved behind the seen surface (HoleFillParams)
