@@ -1,6 +1,7 @@
-// core/column_prior.h — the last step of stage 8, fill: a filled patch takes
-// its depth, column by column, from the surface the camera saw above and
-// below the occluder.
+// core/column_prior.h — the last step of stage 8, fill (the Reconstructor
+// runs it again after stage 10, smoothing): a filled patch takes its depth,
+// column by column, from the surface the camera saw above and below the
+// occluder.
 //
 // The fill's membrane (core/hole_fill) spreads the loop's depths evenly in
 // every direction. A standing body does not vary evenly: along its height

@@ -357,7 +357,17 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   t = Clock::now();
   if (params.smooth.iterations > 0)
     if (auto r = smoother.run(mesh, params.smooth); !r) return std::unexpected(r.error());
-  if (params.fill_holes) stats.filled_vertices_pushed_back = keep_filled_behind_seen_surface(k);
+  if (params.fill_holes) {
+    // Smoothing pulls a patch toward its loop, whose vertices next to the
+    // occluder read the 5x5 median's nearer depth; the columns' depth is
+    // taken again (measured over 46 noise-seed recordings, against the prior
+    // before smoothing alone: completeness up on 27, down on none; see the
+    // README's geometry notes).
+    auto again = apply_column_prior(mesh, masked.view(), k, params.column_prior);
+    if (!again) return std::unexpected(again.error());
+    stats.filled_vertices_from_columns = again->moved;
+    stats.filled_vertices_pushed_back = keep_filled_behind_seen_surface(k);
+  }
   mesh.update_normals();
   stats.timings[Stage::Smooth] = ms_since(t);
   return {};
