@@ -7,7 +7,20 @@
 #include <string>
 
 namespace boothscan::core {
+
 namespace {
+
+// True when a pixel within `reach` (Chebyshev) of (x, y) has no depth.
+bool empty_within(const cv::Mat& depth, int x, int y, int reach) {
+  const int x0 = std::max(0, x - reach), x1 = std::min(depth.cols - 1, x + reach);
+  const int y0 = std::max(0, y - reach), y1 = std::min(depth.rows - 1, y + reach);
+  for (int yy = y0; yy <= y1; ++yy) {
+    const auto* row = depth.ptr<std::uint16_t>(yy);
+    for (int xx = x0; xx <= x1; ++xx)
+      if (row[xx] == 0) return true;
+  }
+  return false;
+}
 
 constexpr int kMaxClosePx = 15;
 
@@ -163,6 +176,9 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     // depths is dropped unless enough of them agree with it.
     if (p.flying_min_neighbours > 0) {
       gated.copyTo(median);  // scratch (same size and type, no allocation): the values before rejection
+      // A spike matters where a median window that holds it also holds an
+      // empty pixel: within 2 x the median's radius of one.
+      const int spike_reach = 2 * (p.median_px / 2);
       // Neighbour q of a pixel of depth d: agrees (|q - d| <= tol), is nearer
       // (q < d - tol) or is farther (q > d + tol, or no depth).
       for (int y = 0; y < h; ++y) {
@@ -194,10 +210,22 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
           if (x + 1 < w) look(row[x + 1]);
           // Only a value between two surfaces (neighbours both nearer and
           // farther, "no depth" counting as far) is a mixed pixel; a lone
-          // spike or dip on a surface is the median's.
+          // dip on a surface is the median's.
           if (agree < p.flying_min_neighbours && nearer > 0 && farther > 0) {
             dst[x] = 0;
             ++stats.flying_px;
+          } else if (agree == 0 && nearer == 0 && empty_within(median, x, y, spike_reach)) {
+            // A lone spike in front of every neighbour, near the outline.
+            // Inside the body the median replaces it, but an outline pixel's
+            // 5x5 window holds up to 12 empty pixels, which sort first, and
+            // its median is then the smallest depth left: the spike.
+            // arm-across seed 1: a stuck pixel at 1.21 m just outside the
+            // body became the depth of the outline pixel next to it, and a
+            // silhouette vertex stood 0.96 m in front of the body (a streak
+            // across the kiosk preview); seed 13: two stuck pixels one and
+            // two pixels inside the outline did the same.
+            dst[x] = 0;
+            ++stats.spike_px;
           }
         }
       }

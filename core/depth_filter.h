@@ -34,7 +34,10 @@ struct DepthFilterParams {
   // flying_min_neighbours of its 8 neighbours within tol = max(flying_tol_mm,
   // depth * flying_tol_per_mille / 1000) of its depth, and with neighbours
   // both nearer and farther than that (no depth counts as farther), is set to
-  // 0 (flying_min_neighbours 0 = off).
+  // 0; so is a lone spike near the outline: none of its 8 neighbours within
+  // tol or nearer, and an empty pixel within twice the median's radius, where
+  // an outline pixel's median would take its value (flying_min_neighbours
+  // 0 = both off).
   int flying_min_neighbours = 2;
   int flying_tol_mm = 30;
   int flying_tol_per_mille = 15;
@@ -44,6 +47,7 @@ struct DepthFilterStats {
   int gated_px = 0;           // set to 0 by the range gate
   int bad_px = 0;             // set to 0 by the bad-pixel mask
   int flying_px = 0;          // set to 0 as flying (mixed) pixels
+  int spike_px = 0;           // set to 0 as lone spikes near the outline (no neighbour agrees or is nearer)
   int median_dropped_px = 0;  // valid after gating, 0 after the median (salt, thin spurs)
   int filled_px = 0;          // restored by the closing
 };

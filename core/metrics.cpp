@@ -48,6 +48,19 @@ bool on_true_surface(const std::array<Vec3, 3>& p, DepthView visible_mm, const P
   return true;
 }
 
+// No non-empty visible truth within spike_m of p's depth in the 5x5 pixels
+// around its projection (a vertex projecting outside the image is not judged).
+bool is_spike(const Vec3& p, DepthView visible_mm, const Projector& proj, double spike_m) {
+  int u = 0, v = 0;
+  if (!proj.pixel(p, u, v)) return false;
+  for (int y = std::max(0, v - 2); y <= std::min(visible_mm.height - 1, v + 2); ++y)
+    for (int x = std::max(0, u - 2); x <= std::min(visible_mm.width - 1, u + 2); ++x) {
+      const std::uint16_t d = visible_mm.at(x, y);
+      if (d != 0 && std::abs(d * 1e-3 - p[2]) <= spike_m) return false;
+    }
+  return true;
+}
+
 // Distance from p to the surface that a depth image forms as a grid of
 // triangles (two per 2x2 quad of valid, same-layer pixels whose label passes
 // `keep`), searched within `cap_m` of p's projection.
@@ -298,6 +311,7 @@ Result<QualityReport> evaluate_mesh(const Mesh& mesh, const GroundTruth& truth, 
       const double d = distance_to_depth_surface(p, truth.visible_depth_mm, truth.labels, proj,
                                                  params.distance_cap_m, any_person);
       report.visible_misses += d >= params.distance_cap_m;
+      report.visible_spikes += is_spike(p, truth.visible_depth_mm, proj, params.spike_depth_m) ? 1 : 0;
       visible_d.push_back(d);
     }
   }
@@ -374,6 +388,7 @@ void print_quality_table(std::FILE* out, std::span<const QualityColumn> columns)
   row("hidden-surface RMS (mm)", [](R r) { return r.hidden_rms_mm; }, " %14.2f");
   row("hidden-surface median (mm)", [](R r) { return r.hidden_median_mm; }, " %14.2f");
   row("visible-surface RMS (mm)", [](R r) { return r.visible_rms_mm; }, " %14.2f");
+  row("  spikes (visible vertices > 0.2 m off it)", [](R r) { return r.visible_spikes; }, " %14d");
   row("vertices", [](R r) { return r.vertices; }, " %14d");
   row("faces", [](R r) { return r.faces; }, " %14d");
   row("filled vertices", [](R r) { return r.filled_vertices; }, " %14d");

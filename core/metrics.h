@@ -39,6 +39,10 @@ struct MetricsParams {
   double occluder_layer_tol_m = 0.03; // a vertex is on the occluder when this close to its surface
   double completeness_radius_m = 0.015;
   double distance_cap_m = 0.05;       // distances beyond are counted as this (and as misses)
+  // A seen-surface vertex with no visible truth within this depth of it in
+  // the 5x5 pixels around its projection is a spike (a stuck or flying pixel
+  // that became a vertex), far off any surface the camera saw.
+  double spike_depth_m = 0.2;
   int region_dilate_px = 4;           // occlusion region = hidden pixels dilated by this
 };
 
@@ -78,6 +82,7 @@ struct QualityReport {
   // Distances of the other vertices to the visible ground-truth surface.
   double visible_rms_mm = 0, visible_median_mm = 0;
   int visible_vertices = 0, visible_misses = 0;
+  int visible_spikes = 0;  // of the visible vertices, spikes (MetricsParams::spike_depth_m)
   int faces = 0, vertices = 0;
   MeshValidity validity;
 };

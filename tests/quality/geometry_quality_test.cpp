@@ -65,6 +65,10 @@ TEST_P(GeometryQuality, MeetsTheCurtainCompletenessAccuracyAndValidityTargets) {
   EXPECT_GE(q.hidden_completeness, 0.95) << "hidden-surface completeness";
   EXPECT_LE(q.hidden_rms_mm, 10.0) << "hidden-surface RMS";
   EXPECT_LE(q.visible_rms_mm, 5.0) << "visible-surface RMS";
+  // The RMS caps each distance at 5 cm, so a vertex 1 m off barely shows in
+  // it; counted apart (a stuck pixel beside the outline made one, a streak
+  // across the preview).
+  EXPECT_EQ(q.visible_spikes, 0) << "visible vertices more than 0.2 m off the seen surface";
   EXPECT_TRUE(q.validity.valid()) << "non-manifold edges " << q.validity.non_manifold_edges << ", vertices "
                                   << q.validity.non_manifold_vertices << ", degenerate "
                                   << q.validity.degenerate_faces << ", duplicate " << q.validity.duplicate_faces
@@ -116,6 +120,7 @@ TEST(GeometryQualitySeeds, TheMeshIsValidOn200RandomSeeds) {
     const auto scenario = synth::all_scenarios()[seed % synth::all_scenarios().size()];
     const GeometryRun& r = runs[seed - 1];
     EXPECT_TRUE(r.ok) << "seed " << seed << ": " << r.error;
+    EXPECT_EQ(r.report.visible_spikes, 0) << "seed " << seed << ": visible vertices more than 0.2 m off the seen surface";
     if (!r.ok || !r.report.validity.valid()) {
       ++invalid;
       const auto& v = r.report.validity;

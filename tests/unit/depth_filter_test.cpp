@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
 #include <opencv2/imgproc.hpp>
 
 namespace boothscan::core {
@@ -83,6 +85,61 @@ TEST(DepthFilter, MedianRemovesSaltNoise) {
   EXPECT_EQ(out.at(40, 30), 1500) << "spike on the body";
   EXPECT_EQ(out.at(35, 25), 1500) << "dip on the body";
   EXPECT_GE(stats->median_dropped_px, 4);
+}
+
+TEST(DepthFilter, ALoneSpikeBesideTheOutlineDoesNotBecomeTheOutlinesDepth) {
+  // A body (columns 10-28) with a two-pixel bump at (29, 29) and (29, 30),
+  // and a stuck pixel at 1.2 m just outside the bump. The 5x5 window of the
+  // bump's pixel (29, 30) then holds 12 body pixels, the spike and 12 empty
+  // ones: its median is the spike, and the outline there would stand 1 m in
+  // front of the body (seen on synth arm-across seed 1).
+  DepthImage in(80, 60);
+  for (int y = 10; y < 50; ++y)
+    for (int x = 10; x <= 28; ++x) in.at(x, y) = 2200;
+  in.at(29, 29) = in.at(29, 30) = 2200;
+  in.at(30, 30) = 1200;
+  DepthImage out(80, 60);
+  DepthFilter filter(small_limits());
+  auto stats = filter.run(in.view(), out.view(), DepthFilterParams{});
+  ASSERT_TRUE(stats) << stats.error().message;
+  EXPECT_EQ(stats->spike_px, 1);
+  EXPECT_EQ(out.at(30, 30), 0);
+  // The bump's pixel keeps the body's depth or, a thin spur once the spike
+  // is gone, is dropped by the median; never the spike's 1.2 m.
+  EXPECT_TRUE(out.at(29, 30) == 0 || std::abs(out.at(29, 30) - 2200) <= 30) << "(29, 30) at " << out.at(29, 30);
+  // Two stuck pixels one and two pixels inside a staircase outline: the
+  // capture of synth arm-across seed 13 (columns 309-319, rows 112-120 of the
+  // image, the body continuing below and to the right at 2.11 m).
+  const std::uint16_t patch[9][11] = {
+      {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+      {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+      {0, 0, 0, 0, 0, 0, 0, 0, 2142, 2123, 2134},
+      {0, 0, 0, 0, 0, 0, 0, 2137, 2128, 2130, 2134},
+      {0, 0, 0, 0, 0, 2144, 2133, 2138, 2127, 2123, 2111},
+      {0, 0, 0, 0, 2140, 2134, 2130, 2123, 1139, 2116, 2109},
+      {0, 0, 0, 2151, 2139, 1139, 2126, 2132, 2105, 2098, 2098},
+      {0, 0, 0, 2143, 2115, 2118, 2112, 2105, 2099, 2103, 2107},
+      {0, 0, 2145, 2136, 2125, 2127, 2102, 2112, 2116, 2098, 2098}};
+  DepthImage stair(80, 60);
+  for (int y = 0; y < 60; ++y)
+    for (int x = 0; x < 80; ++x) {
+      const int py = y - 10, px = x - 10;  // the patch's top-left at (10, 10)
+      if (py >= 0 && py < 9 && px >= 0 && px < 11) stair.at(x, y) = patch[py][px];
+      else if ((py >= 9 && px >= 0) || (py >= 0 && px >= 11)) stair.at(x, y) = 2110;
+    }
+  stats = filter.run(stair.view(), out.view(), DepthFilterParams{});
+  ASSERT_TRUE(stats);
+  EXPECT_EQ(stats->spike_px, 2);
+  for (int y = 0; y < 60; ++y)
+    for (int x = 0; x < 80; ++x)
+      EXPECT_TRUE(out.at(x, y) == 0 || out.at(x, y) > 2000) << "(" << x << ", " << y << ") at " << out.at(x, y);
+  // Deep inside the body the median still handles a spike alone.
+  DepthImage on_body = disc(80, 60, 40, 30, 20, 1500);
+  on_body.at(35, 25) = 500;
+  stats = filter.run(on_body.view(), out.view(), DepthFilterParams{});
+  ASSERT_TRUE(stats);
+  EXPECT_EQ(stats->spike_px, 0);
+  EXPECT_EQ(out.at(35, 25), 1500);
 }
 
 TEST(DepthFilter, ClosingFillsAHoleButNotANotchOutside) {
