@@ -1,8 +1,8 @@
 #include "core/column_prior.h"
 
-#include <utility>
 #include <array>
 #include <cstdlib>
+#include <utility>
 
 namespace boothscan::core {
 
