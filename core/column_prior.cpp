@@ -1,8 +1,8 @@
 #include "core/column_prior.h"
 
+#include <algorithm>
 #include <array>
 #include <cstdlib>
-#include <utility>
 
 namespace boothscan::core {
 
@@ -37,11 +37,7 @@ SideDepth find_surface(DepthView seen, int u, int v, int dir, float vertex_mm, c
       const float e = seen.at(u, yy);
       if (e >= min_mm) run[static_cast<std::size_t>(n++)] = e;
     }
-    // Insertion sort of at most 5 (std::sort on a fixed array this small
-    // draws a false -Warray-bounds from GCC 12).
-    for (int i = 1; i < n; ++i)
-      for (int j = i; j > 0 && run[static_cast<std::size_t>(j - 1)] > run[static_cast<std::size_t>(j)]; --j)
-        std::swap(run[static_cast<std::size_t>(j - 1)], run[static_cast<std::size_t>(j)]);
+    std::nth_element(run.begin(), run.begin() + n / 2, run.begin() + n);
     return {run[static_cast<std::size_t>(n / 2)], l};
   }
   return {};

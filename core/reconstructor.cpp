@@ -336,9 +336,9 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   t = Clock::now();
   if (params.fill_holes) {
     fill_holes(k);
-    auto prior = apply_column_prior(mesh, masked.view(), k, params.column_prior);
-    if (!prior) return std::unexpected(prior.error());
-    stats.filled_vertices_from_columns = prior->moved;
+    // Counted after the second pass (stage 10), which moves the same vertices.
+    if (auto prior = apply_column_prior(mesh, masked.view(), k, params.column_prior); !prior)
+      return std::unexpected(prior.error());
   }
   stats.timings[Stage::Fill] = ms_since(t);
 
