@@ -191,27 +191,70 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
           if (d == 0) continue;
           const int tol = std::max(p.flying_tol_mm, d * p.flying_tol_per_mille / 1000);
           int agree = 0, nearer = 0, farther = 0;
-          auto look = [&](int q) {
+          // Where the sensor lost a neighbour, the pixel past it in the same
+          // direction may show the nearer surface: the edge between a leg and
+          // a wall often has its mixed pixel one lost pixel away from the leg
+          // (arm-across with wall and floor, seed 1: (294, 277) at 2.747 m
+          // between the leg at 2.15 m and the wall at 3.2 m had one agreeing
+          // mixed neighbour and no nearer one, and became a silhouette vertex
+          // 0.6 m behind the body). That surface counts as nearer only when
+          // the pixel lies well between it and the farthest neighbour seen,
+          // at least a quarter of the gap from each: a flank pixel beside a
+          // lost row under an arm (2.18 m, the arm 2.04 m two pixels up, the
+          // wall 3.19 m) is the body's, not a mix. And only across a gap
+          // wider than an arm stands in front of the body (a body against a
+          // wall, flying_wall_gap_mm): between forearm and torso, dropping
+          // such pixels moved where the hole's loop could reach (side-step
+          // seeds 4 and 5 lost the far upper arm's hidden part, 96 -> 67 and
+          // 90 -> 55 % completeness).
+          int past_near = 0, far_max = 0, near_min = 0;
+          auto look = [&](int q, int dx, int dy) {
             if (q == 0) {
               ++farther;
+              const int x2 = x + 2 * dx, y2 = y + 2 * dy;
+              if (x2 >= 0 && x2 < w && y2 >= 0 && y2 < h) {
+                const int q2 = median.at<std::uint16_t>(y2, x2);
+                if (q2 != 0 && q2 < d - tol && (past_near == 0 || q2 < past_near)) past_near = q2;
+              }
             } else if (q < d - tol) {
               ++nearer;
+              if (near_min == 0 || q < near_min) near_min = q;
             } else if (q > d + tol) {
               ++farther;
+              far_max = std::max(far_max, q);
             } else {
               ++agree;
             }
           };
           const int x0 = std::max(0, x - 1), x1 = std::min(w - 1, x + 1);
-          for (const std::uint16_t* nrow : {up, down})
-            if (nrow)
-              for (int xx = x0; xx <= x1; ++xx) look(nrow[xx]);
-          if (x > 0) look(row[x - 1]);
-          if (x + 1 < w) look(row[x + 1]);
+          if (up)
+            for (int xx = x0; xx <= x1; ++xx) look(up[xx], xx - x, -1);
+          if (down)
+            for (int xx = x0; xx <= x1; ++xx) look(down[xx], xx - x, 1);
+          if (x > 0) look(row[x - 1], -1, 0);
+          if (x + 1 < w) look(row[x + 1], 1, 0);
+          const int gap = far_max - past_near;
+          if (nearer == 0 && past_near != 0 && far_max != 0 && gap >= p.flying_wall_gap_mm && 4 * (d - past_near) >= gap &&
+              4 * (far_max - d) >= gap)
+            ++nearer;
           // Only a value between two surfaces (neighbours both nearer and
           // farther, "no depth" counting as far) is a mixed pixel; a lone
           // dip on a surface is the median's.
-          if (agree < p.flying_min_neighbours && nearer > 0 && farther > 0) {
+          // A value far from both sides (a neighbour flying_wide_gap_mm
+          // nearer and one as much farther) is a mix of two surfaces even
+          // when a neighbour or two agree: sensors leave short runs of mixed
+          // pixels at a body-wall edge, and the middle one of three agrees
+          // with two (wall booth, no-occlusion seed 5: (352, 161) at 2.809 m
+          // beside 2.793 and 2.822 m, between the shoulder at 2.17 m and the
+          // wall at 3.2 m, a silhouette vertex 0.6 m behind the body).
+          int need = p.flying_min_neighbours;
+          // Only across a body-wall gap (flying_wall_gap_mm), for the reason
+          // above: side-step seed 1's onset moved 7 -> 10 frames when mixed
+          // pixels between forearm and torso went too.
+          if (near_min != 0 && far_max != 0 && d - near_min >= p.flying_wide_gap_mm &&
+              far_max - d >= p.flying_wide_gap_mm && far_max - near_min >= p.flying_wall_gap_mm)
+            need = std::max(need, p.flying_wide_min_neighbours);
+          if (agree < need && nearer > 0 && farther > 0) {
             dst[x] = 0;
             ++stats.flying_px;
           } else if (agree == 0 && nearer == 0 && empty_within(median, x, y, spike_reach)) {

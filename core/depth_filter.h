@@ -33,14 +33,24 @@ struct DepthFilterParams {
   // Flying-pixel rejection before the median: a pixel with fewer than
   // flying_min_neighbours of its 8 neighbours within tol = max(flying_tol_mm,
   // depth * flying_tol_per_mille / 1000) of its depth, and with neighbours
-  // both nearer and farther than that (no depth counts as farther), is set to
-  // 0; so is a lone spike near the outline: none of its 8 neighbours within
-  // tol or nearer, and an empty pixel within twice the median's radius, where
-  // an outline pixel's median would take its value (flying_min_neighbours
-  // 0 = both off).
+  // both nearer and farther than that (no depth counts as farther; see
+  // flying_wall_gap_mm for what lies past a lost neighbour), is set to 0; so
+  // is a lone spike near the outline: none of its 8 neighbours within tol or
+  // nearer, and an empty pixel within twice the median's radius, where an
+  // outline pixel's median would take its value (flying_min_neighbours 0 =
+  // both off).
   int flying_min_neighbours = 2;
   int flying_tol_mm = 30;
   int flying_tol_per_mille = 15;
+  // Between a body and a wall (its nearest and farthest neighbours at least
+  // flying_wall_gap_mm apart; an arm stands nearer the body than that): a
+  // pixel with a neighbour at least flying_wide_gap_mm nearer and one at
+  // least as much farther needs flying_wide_min_neighbours agreeing ones, and
+  // a nearer pixel past a lost neighbour counts as nearer when the pixel lies
+  // at least a quarter of the way from it to the farthest neighbour.
+  int flying_wide_gap_mm = 100;
+  int flying_wide_min_neighbours = 3;
+  int flying_wall_gap_mm = 300;
 };
 
 struct DepthFilterStats {

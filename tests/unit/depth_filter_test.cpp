@@ -142,6 +142,112 @@ TEST(DepthFilter, ALoneSpikeBesideTheOutlineDoesNotBecomeTheOutlinesDepth) {
   EXPECT_EQ(out.at(35, 25), 1500);
 }
 
+// Copies `rows` x `cols` depths into a 40x30 image, top-left at (10, 10).
+template <std::size_t R, std::size_t C>
+DepthImage patch_image(const std::uint16_t (&patch)[R][C]) {
+  DepthImage img(40, 30);
+  for (std::size_t y = 0; y < R; ++y)
+    for (std::size_t x = 0; x < C; ++x) img.at(static_cast<int>(x) + 10, static_cast<int>(y) + 10) = patch[y][x];
+  return img;
+}
+
+TEST(DepthFilter, AMixedPixelOneLostPixelFromTheNearerSurfaceIsDropped) {
+  // Synth arm-across with wall and floor, seed 1, capture frame: columns
+  // 288-299, rows 272-282, the wall at 3.2 m on the left, a leg at 2.15 m on
+  // the right, mixed values between. (294, 277) at 2.747 m (here (16, 15))
+  // has one agreeing neighbour (2.730 m), the wall, and lost pixels where the
+  // leg would be; past them lies the leg. It became a silhouette vertex 0.6 m
+  // behind the body.
+  const std::uint16_t leg[11][12] = {
+      {3199, 3211, 3182, 3213, 3189, 3196, 3220, 2983, 2156, 2138, 2134, 2136},
+      {3203, 3206, 3194, 3219, 3196, 3197, 3008, 2166, 2154, 2144, 2141, 2129},
+      {3190, 3205, 3205, 3197, 3195, 3225, 3206, 2591, 2150, 2141, 2133, 2128},
+      {3192, 3162, 3190, 3202, 3205, 3171, 0, 2170, 2165, 2155, 2140, 2145},
+      {3181, 3176, 3203, 3173, 3204, 3176, 3201, 2730, 2143, 2157, 2136, 2143},
+      {3183, 3217, 3173, 3186, 3169, 3221, 2747, 0, 2148, 2142, 2134, 2132},
+      {3196, 3197, 3196, 3189, 3185, 3171, 0, 0, 2152, 2147, 2135, 2128},
+      {3192, 3200, 3198, 3197, 3225, 3210, 2713, 2166, 2157, 2150, 2141, 2127},
+      {3194, 3188, 3183, 3194, 3191, 3203, 2969, 3041, 2149, 2150, 2138, 2128},
+      {3200, 3216, 3220, 3195, 3199, 3210, 0, 0, 2156, 2137, 2134, 2138},
+      {3195, 3209, 3176, 3187, 3189, 3228, 0, 2361, 0, 2147, 2135, 2138}};
+  DepthFilter filter(small_limits());
+  DepthFilterParams rejection_only;
+  rejection_only.median_px = 1;
+  rejection_only.close_px = 1;
+  DepthImage in = patch_image(leg), out(40, 30);
+  auto stats = filter.run(in.view(), out.view(), rejection_only);
+  ASSERT_TRUE(stats) << stats.error().message;
+  EXPECT_EQ(out.at(16, 15), 0) << "the mixed pixel at 2.747 m";
+  EXPECT_EQ(out.at(17, 14), 0) << "its agreeing mixed neighbour at 2.730 m";
+  EXPECT_EQ(out.at(18, 15), 2148) << "the leg";
+  // With the median and closing too, nothing between leg and wall is left
+  // in the rows where the leg's edge was lost.
+  stats = filter.run(in.view(), out.view(), DepthFilterParams{});
+  ASSERT_TRUE(stats);
+  for (int y = 13; y <= 17; ++y)
+    for (int x = 10; x < 22; ++x)
+      EXPECT_TRUE(out.at(x, y) < 2300 || out.at(x, y) > 3100) << "(" << x << ", " << y << ") at " << out.at(x, y);
+
+  // The same recording, columns 290-301, rows 203-211: a forearm at 2.03 m
+  // above a lost row, the torso's flank below it at 2.12-2.18 m and the wall
+  // at 3.2 m. (296, 207) at 2.182 m (here (16, 14)) has one agreeing
+  // neighbour, lost ones with the forearm past them, and the wall: a pixel of
+  // the flank, near the forearm's depth against the gap to the wall. It
+  // bounds the hole behind the forearm and is kept.
+  const std::uint16_t flank[9][12] = {
+      {2036, 2030, 2032, 2029, 2023, 2023, 2020, 2024, 2022, 2015, 2018, 2023},
+      {2033, 2038, 2030, 2035, 2027, 2035, 2037, 2025, 2022, 2022, 2035, 2024},
+      {2036, 2039, 2050, 2039, 2041, 2043, 2036, 2032, 2028, 2023, 2030, 0},
+      {2046, 0, 2787, 0, 0, 0, 0, 0, 2116, 0, 0, 2093},
+      {2063, 3197, 0, 0, 2587, 3174, 2182, 2164, 0, 2121, 2143, 2142},
+      {3208, 3223, 3219, 3205, 3201, 3194, 0, 0, 2146, 2129, 2137, 2122},
+      {3190, 3194, 3208, 3161, 3200, 3169, 3205, 2170, 2156, 2149, 2147, 2133},
+      {3177, 3203, 3198, 3184, 3201, 3211, 0, 0, 2159, 2154, 2144, 2136},
+      {3189, 3190, 3200, 3215, 3195, 3176, 0, 2184, 2164, 2155, 2147, 2146}};
+  in = patch_image(flank);
+  stats = filter.run(in.view(), out.view(), rejection_only);
+  ASSERT_TRUE(stats);
+  EXPECT_EQ(out.at(16, 14), 2182) << "the flank pixel";
+  EXPECT_EQ(out.at(14, 14), 0) << "the mixed pixel at 2.587 m beside it";
+}
+
+TEST(DepthFilter, AMixedPixelFarFromBothSidesNeedsThreeAgreeingNeighbours) {
+  // Synth no-occlusion with wall and floor, seed 5, capture frame: columns
+  // 346-358, rows 156-166, the shoulder at 2.15-2.19 m below left, the wall
+  // at 3.2 m. (352, 161) at 2.809 m (here (16, 15)) is the middle of three
+  // mixed pixels and agrees with two (2.793 and 2.822 m); it became a
+  // silhouette vertex 0.6 m behind the body.
+  const std::uint16_t shoulder[11][13] = {
+      {3195, 3175, 3203, 3205, 3210, 3194, 3191, 3209, 3202, 3209, 3176, 3190, 3196},
+      {3192, 3228, 3211, 3171, 3190, 3200, 3184, 3200, 3190, 3202, 3166, 3202, 3202},
+      {0, 3194, 3184, 3195, 3213, 3211, 3208, 3222, 3182, 3177, 3213, 3208, 3223},
+      {0, 0, 3209, 3178, 0, 3186, 3216, 3203, 3195, 3195, 3179, 3193, 3212},
+      {2166, 2176, 2452, 0, 2182, 2793, 3178, 3217, 3210, 3185, 3190, 3216, 3227},
+      {2157, 2164, 2175, 2167, 2188, 2822, 2809, 2606, 3201, 3180, 3220, 3218, 3211},
+      {2148, 2157, 2153, 2172, 2173, 2171, 2176, 0, 3203, 3201, 3204, 3172, 3210},
+      {2163, 2155, 2163, 2174, 2168, 2181, 2171, 2191, 3225, 3198, 3182, 3172, 3201},
+      {2141, 2147, 2150, 2160, 2161, 2166, 2172, 2181, 2179, 2842, 3190, 3174, 3195},
+      {2142, 2137, 2165, 2144, 2176, 2153, 2166, 2176, 0, 2774, 3181, 3216, 3215},
+      {2142, 2151, 2147, 2163, 2165, 2172, 2160, 2186, 0, 0, 3207, 3226, 3189}};
+  DepthFilter filter(small_limits());
+  DepthFilterParams p;
+  p.median_px = 1;
+  p.close_px = 1;
+  const DepthImage in = patch_image(shoulder);
+  DepthImage out(40, 30);
+  auto stats = filter.run(in.view(), out.view(), p);
+  ASSERT_TRUE(stats) << stats.error().message;
+  EXPECT_EQ(out.at(16, 15), 0) << "the middle mixed pixel at 2.809 m";
+  EXPECT_EQ(out.at(15, 14), 0) << "its neighbour at 2.793 m";
+  EXPECT_EQ(out.at(15, 15), 0) << "its neighbour at 2.822 m";
+  for (int x = 10; x <= 16; ++x) EXPECT_NE(out.at(x, 16), 0) << "the shoulder's top row at x " << x;
+  // The rule is what drops it: with two agreeing neighbours enough, it stays.
+  p.flying_wide_min_neighbours = 2;
+  stats = filter.run(in.view(), out.view(), p);
+  ASSERT_TRUE(stats);
+  EXPECT_EQ(out.at(16, 15), 2809);
+}
+
 TEST(DepthFilter, ClosingFillsAHoleButNotANotchOutside) {
   DepthImage in(80, 60);
   // A rectangle body with a 3x3 hole inside and a 3-px-wide notch cut into
