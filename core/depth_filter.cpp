@@ -174,7 +174,14 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     // the person the mixed values pass the background test and make the
     // outline look like a curtain. A pixel lying between its neighbours'
     // depths is dropped unless enough of them agree with it.
-    if (p.flying_min_neighbours > 0) {
+    // A run of mixed pixels two deep shields its outer pixel: its nearer
+    // side is an inner mixed pixel that agrees with it, or a lost pixel with
+    // a mixed one past it (wall booth, no-occlusion seed 13: (312, 323) at
+    // 2.557 m beside 2.590 and 2.544 m, the shoulder at 2.17 m two pixels
+    // away). Once the first pass has dropped the inner ones, a second sees
+    // the body past the gap; it drops body-wall mixes only (see
+    // flying_wall_gap_mm), so edges between body parts are tested once.
+    for (int pass = 0; pass < std::max(p.flying_wall_passes, 1) && p.flying_min_neighbours > 0; ++pass) {
       gated.copyTo(median);  // scratch (same size and type, no allocation): the values before rejection
       // A spike matters where a median window that holds it also holds an
       // empty pixel: within 2 x the median's radius of one.
@@ -237,6 +244,10 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
           if (nearer == 0 && past_near != 0 && far_max != 0 && gap >= p.flying_wall_gap_mm && 4 * (d - past_near) >= gap &&
               4 * (far_max - d) >= gap)
             ++nearer;
+          if (pass > 0) {  // body-wall gaps only
+            const int nearest = near_min != 0 && (past_near == 0 || near_min < past_near) ? near_min : past_near;
+            if (nearest == 0 || std::max(far_max, d) - nearest < p.flying_wall_gap_mm) continue;
+          }
           // Only a value between two surfaces (neighbours both nearer and
           // farther, "no depth" counting as far) is a mixed pixel; a lone
           // dip on a surface is the median's.

@@ -51,6 +51,9 @@ struct DepthFilterParams {
   int flying_wide_gap_mm = 100;
   int flying_wide_min_neighbours = 3;
   int flying_wall_gap_mm = 300;
+  // Passes of the rejection; after the first, only over body-wall gaps (a
+  // run of mixed pixels two deep shields its outer one the first time).
+  int flying_wall_passes = 2;
 };
 
 struct DepthFilterStats {

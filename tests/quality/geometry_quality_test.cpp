@@ -135,5 +135,49 @@ TEST(GeometryQualitySeeds, TheMeshIsValidOn200RandomSeeds) {
   EXPECT_EQ(invalid, 0);
 }
 
+TEST(GeometryQualitySeeds, TheWallBoothsSilhouetteKeepsNoMixedPixelOn60RandomSeeds) {
+  // A wall behind the person turns the sensor's mixed pixels at the body's
+  // edge into values between body and wall, which pass the segmentation: a
+  // silhouette vertex 0.4-0.6 m behind the body (core/depth_filter's flying
+  // rules). Wall and floor in view, every scenario, with the empty-booth
+  // background on odd seeds and floor-plane removal on even ones.
+  constexpr std::uint64_t kSeeds = 60;
+  std::vector<GeometryRun> runs(kSeeds);
+  const unsigned workers = std::clamp(std::thread::hardware_concurrency(), 1u, 4u);
+  std::vector<std::thread> pool;
+  auto scenario_of = [](std::uint64_t seed) { return synth::all_scenarios()[seed % synth::all_scenarios().size()]; };
+  for (unsigned w = 0; w < workers; ++w)
+    pool.emplace_back([&runs, &scenario_of, w, workers] {
+      for (std::uint64_t seed = 1 + w; seed <= kSeeds; seed += workers) {
+        synth::SynthParams params;
+        params.scenario = scenario_of(seed);
+        params.booth = synth::BoothKind::WallFloor;
+        params.seed = seed;
+        runs[seed - 1] = test::reconstruct_capture_frame(params, seed % 2 == 1);
+      }
+    });
+  for (auto& t : pool) t.join();
+  int failing = 0;
+  double worst_rms_mm = 0;
+  for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
+    const GeometryRun& r = runs[seed - 1];
+    const std::string name(synth::scenario_name(scenario_of(seed)));
+    EXPECT_TRUE(r.ok) << "seed " << seed << ": " << r.error;
+    if (!r.ok) continue;
+    EXPECT_EQ(r.report.visible_spikes, 0) << "seed " << seed << " " << name << ": visible vertices more than 0.2 m off";
+    EXPECT_LE(r.report.visible_rms_mm, 5.0) << "seed " << seed << " " << name;
+    EXPECT_TRUE(r.report.validity.valid()) << "seed " << seed << " " << name;
+    worst_rms_mm = std::max(worst_rms_mm, r.report.visible_rms_mm);
+    if (r.report.visible_spikes != 0 || r.report.visible_rms_mm > 5.0 || !r.report.validity.valid()) {
+      ++failing;
+      std::printf("geometry: wall-floor seed %2llu %-14s spikes %d, visible RMS %.2f mm, valid %d\n",
+                  static_cast<unsigned long long>(seed), name.c_str(), r.report.visible_spikes,
+                  r.report.visible_rms_mm, r.report.validity.valid() ? 1 : 0);
+    }
+  }
+  std::printf("geometry: wall-floor, %d of %llu random seeds off target; worst visible RMS %.2f mm\n", failing,
+              static_cast<unsigned long long>(kSeeds), worst_rms_mm);
+}
+
 }  // namespace
 }  // namespace boothscan::core

@@ -248,6 +248,42 @@ TEST(DepthFilter, AMixedPixelFarFromBothSidesNeedsThreeAgreeingNeighbours) {
   EXPECT_EQ(out.at(16, 15), 2809);
 }
 
+TEST(DepthFilter, ARunOfMixedPixelsTwoDeepIsDroppedWhole) {
+  // Synth no-occlusion with wall and floor, seed 13, capture frame: columns
+  // 307-317, rows 321-329, the shoulder at 2.13-2.18 m on the left, the wall
+  // at 3.2 m. (312, 323) at 2.557 m (here (15, 12)) lies beyond two mixed
+  // pixels (2.590 and 2.544 m) and has no nearer neighbour of its own; it
+  // became a silhouette vertex 0.4 m behind the body.
+  const std::uint16_t edge[9][11] = {
+      {2143, 2145, 2150, 2159, 2170, 3213, 3202, 3197, 3215, 3216, 3207},
+      {2146, 2133, 2157, 2165, 2696, 3178, 3212, 3187, 3202, 3171, 3171},
+      {2132, 2147, 2156, 2174, 2590, 2557, 3203, 3190, 3187, 3200, 3200},
+      {2143, 2158, 2160, 2161, 2544, 0, 3221, 3209, 3181, 3185, 3191},
+      {2147, 2157, 2144, 2167, 2171, 3215, 3192, 3198, 3219, 3203, 3212},
+      {2158, 2143, 2163, 2147, 2174, 3178, 3164, 3197, 3195, 3194, 3192},
+      {2131, 2153, 2154, 2169, 2164, 0, 3194, 3207, 3199, 3200, 3232},
+      {2145, 2146, 2157, 2153, 0, 2619, 3209, 3199, 3197, 3185, 3192},
+      {2141, 2146, 2163, 2155, 2176, 2792, 3199, 3212, 3188, 3190, 3194}};
+  DepthFilter filter(small_limits());
+  DepthFilterParams p;
+  p.median_px = 1;
+  p.close_px = 1;
+  const DepthImage in = patch_image(edge);
+  DepthImage out(40, 30);
+  auto stats = filter.run(in.view(), out.view(), p);
+  ASSERT_TRUE(stats) << stats.error().message;
+  EXPECT_EQ(out.at(14, 12), 0) << "the inner mixed pixel at 2.590 m";
+  EXPECT_EQ(out.at(14, 13), 0) << "the inner mixed pixel at 2.544 m";
+  EXPECT_EQ(out.at(15, 12), 0) << "the outer mixed pixel at 2.557 m";
+  for (int y = 10; y < 19; ++y) EXPECT_NE(out.at(10, y), 0) << "the shoulder at row " << y;
+  // One pass drops the inner pixels only.
+  p.flying_wall_passes = 1;
+  stats = filter.run(in.view(), out.view(), p);
+  ASSERT_TRUE(stats);
+  EXPECT_EQ(out.at(14, 12), 0);
+  EXPECT_EQ(out.at(15, 12), 2557);
+}
+
 TEST(DepthFilter, ClosingFillsAHoleButNotANotchOutside) {
   DepthImage in(80, 60);
   // A rectangle body with a 3x3 hole inside and a 3-px-wide notch cut into
