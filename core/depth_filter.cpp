@@ -181,6 +181,8 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     // away). Once the first pass has dropped the inner ones, a second sees
     // the body past the gap; it drops body-wall mixes only (see
     // flying_wall_gap_mm), so edges between body parts are tested once.
+    // `valid` is scratch until the median: the pass (1, 2, ...) that dropped each pixel.
+    if (p.flying_min_neighbours > 0) valid.setTo(0);
     for (int pass = 0; pass < std::max(p.flying_wall_passes, 1) && p.flying_min_neighbours > 0; ++pass) {
       gated.copyTo(median);  // scratch (same size and type, no allocation): the values before rejection
       // A spike matters where a median window that holds it also holds an
@@ -196,6 +198,17 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
         for (int x = 0; x < w; ++x) {
           const int d = row[x];
           if (d == 0) continue;
+          if (pass > 0) {
+            // Only a pixel beside one the pass before dropped can answer
+            // differently now (`valid` holds those drops).
+            bool dropped_beside = false;
+            const int xa = std::max(0, x - 1), xb = std::min(w - 1, x + 1);
+            for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1) && !dropped_beside; ++yy) {
+              const auto* m = valid.ptr<std::uint8_t>(yy);
+              for (int xx = xa; xx <= xb && !dropped_beside; ++xx) dropped_beside = m[xx] == pass;
+            }
+            if (!dropped_beside) continue;
+          }
           const int tol = std::max(p.flying_tol_mm, d * p.flying_tol_per_mille / 1000);
           int agree = 0, nearer = 0, farther = 0;
           // Where the sensor lost a neighbour, the pixel past it in the same
@@ -267,6 +280,7 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
             need = std::max(need, p.flying_wide_min_neighbours);
           if (agree < need && nearer > 0 && farther > 0) {
             dst[x] = 0;
+            valid.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(pass + 1);
             ++stats.flying_px;
           } else if (agree == 0 && nearer == 0 && empty_within(median, x, y, spike_reach)) {
             // A lone spike in front of every neighbour, near the outline.
@@ -279,6 +293,7 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
             // across the kiosk preview); seed 13: two stuck pixels one and
             // two pixels inside the outline did the same.
             dst[x] = 0;
+            valid.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(pass + 1);
             ++stats.spike_px;
           }
         }
