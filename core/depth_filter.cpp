@@ -183,7 +183,10 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     // flying_wall_gap_mm), so edges between body parts are tested once.
     // `valid` is scratch until the median: the pass (1, 2, ...) that dropped each pixel.
     if (p.flying_min_neighbours > 0) valid.setTo(0);
-    for (int pass = 0; pass < std::max(p.flying_wall_passes, 1) && p.flying_min_neighbours > 0; ++pass) {
+    int wall_drops = 1;  // at body-wall gaps in the pass before: none, and the next has nothing to do
+    for (int pass = 0; pass < std::max(p.flying_wall_passes, 1) && p.flying_min_neighbours > 0 && wall_drops > 0;
+         ++pass) {
+      wall_drops = 0;
       gated.copyTo(median);  // scratch (same size and type, no allocation): the values before rejection
       // A spike matters where a median window that holds it also holds an
       // empty pixel: within 2 x the median's radius of one.
@@ -199,8 +202,8 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
           const int d = row[x];
           if (d == 0) continue;
           if (pass > 0) {
-            // Only a pixel beside one the pass before dropped can answer
-            // differently now (`valid` holds those drops).
+            // Only a pixel beside one the pass before dropped at a body-wall
+            // gap can answer differently now (`valid` holds those drops).
             bool dropped_beside = false;
             const int xa = std::max(0, x - 1), xb = std::min(w - 1, x + 1);
             for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1) && !dropped_beside; ++yy) {
@@ -257,10 +260,9 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
           if (nearer == 0 && past_near != 0 && far_max != 0 && gap >= p.flying_wall_gap_mm && 4 * (d - past_near) >= gap &&
               4 * (far_max - d) >= gap)
             ++nearer;
-          if (pass > 0) {  // body-wall gaps only
-            const int nearest = near_min != 0 && (past_near == 0 || near_min < past_near) ? near_min : past_near;
-            if (nearest == 0 || std::max(far_max, d) - nearest < p.flying_wall_gap_mm) continue;
-          }
+          const int nearest = near_min != 0 && (past_near == 0 || near_min < past_near) ? near_min : past_near;
+          const bool wall_gap = nearest != 0 && std::max(far_max, d) - nearest >= p.flying_wall_gap_mm;
+          if (pass > 0 && !wall_gap) continue;
           // Only a value between two surfaces (neighbours both nearer and
           // farther, "no depth" counting as far) is a mixed pixel; a lone
           // dip on a surface is the median's.
@@ -280,7 +282,10 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
             need = std::max(need, p.flying_wide_min_neighbours);
           if (agree < need && nearer > 0 && farther > 0) {
             dst[x] = 0;
-            valid.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(pass + 1);
+            if (wall_gap) {
+              valid.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(pass + 1);
+              ++wall_drops;
+            }
             ++stats.flying_px;
           } else if (agree == 0 && nearer == 0 && empty_within(median, x, y, spike_reach)) {
             // A lone spike in front of every neighbour, near the outline.
@@ -293,7 +298,10 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
             // across the kiosk preview); seed 13: two stuck pixels one and
             // two pixels inside the outline did the same.
             dst[x] = 0;
-            valid.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(pass + 1);
+            if (wall_gap) {
+              valid.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(pass + 1);
+              ++wall_drops;
+            }
             ++stats.spike_px;
           }
         }
