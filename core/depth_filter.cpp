@@ -174,6 +174,7 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     // the person the mixed values pass the background test and make the
     // outline look like a curtain. A pixel lying between its neighbours'
     // depths is dropped unless enough of them agree with it.
+    //
     // A run of mixed pixels two deep shields its outer pixel: its nearer
     // side is an inner mixed pixel that agrees with it, or a lost pixel with
     // a mixed one past it (wall booth, no-occlusion seed 13: (312, 323) at
@@ -181,7 +182,8 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     // away). Once the first pass has dropped the inner ones, a second sees
     // the body past the gap; it drops body-wall mixes only (see
     // flying_wall_gap_mm), so edges between body parts are tested once.
-    // `valid` is scratch until the median: the pass (1, 2, ...) that dropped each pixel.
+    // `valid` is scratch until the median: the pass (1, 2, ...) that dropped
+    // each pixel at a body-wall gap.
     if (p.flying_min_neighbours > 0) valid.setTo(0);
     int wall_drops = 1;  // at body-wall gaps in the pass before: none, and the next has nothing to do
     for (int pass = 0; pass < std::max(p.flying_wall_passes, 1) && p.flying_min_neighbours > 0 && wall_drops > 0;
@@ -266,6 +268,7 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
           // Only a value between two surfaces (neighbours both nearer and
           // farther, "no depth" counting as far) is a mixed pixel; a lone
           // dip on a surface is the median's.
+          //
           // A value far from both sides (a neighbour flying_wide_gap_mm
           // nearer and one as much farther) is a mix of two surfaces even
           // when a neighbour or two agree: sensors leave short runs of mixed
