@@ -184,7 +184,9 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     // flying_wall_gap_mm), so edges between body parts are tested once.
     // `valid` is scratch until the median: the pass (1, 2, ...) that dropped
     // each pixel at a body-wall gap.
-    if (p.flying_min_neighbours > 0) valid.setTo(0);
+    // (Cleared row by row: cv::Mat::setTo allocates.)
+    if (p.flying_min_neighbours > 0)
+      for (int y = 0; y < h; ++y) std::memset(valid.ptr<std::uint8_t>(y), 0, static_cast<std::size_t>(w));
     int wall_drops = 1;  // at body-wall gaps in the pass before: none, and the next has nothing to do
     for (int pass = 0; pass < std::max(p.flying_wall_passes, 1) && p.flying_min_neighbours > 0 && wall_drops > 0;
          ++pass) {
