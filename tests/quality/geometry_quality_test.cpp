@@ -138,7 +138,7 @@ TEST(GeometryQualitySeeds, TheMeshIsValidOn200RandomSeeds) {
 TEST(GeometryQualitySeeds, TheWallBoothsSilhouetteKeepsNoMixedPixelOn60RandomSeeds) {
   // A wall behind the person turns the sensor's mixed pixels at the body's
   // edge into values between body and wall, which pass the segmentation: a
-  // silhouette vertex 0.4-0.6 m behind the body (core/depth_filter's flying
+  // silhouette vertex 0.4-0.8 m behind the body (core/depth_filter's flying
   // rules). Wall and floor in view, every scenario, with the empty-booth
   // background on odd seeds and floor-plane removal on even ones.
   constexpr std::uint64_t kSeeds = 60;
