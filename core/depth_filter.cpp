@@ -22,6 +22,17 @@ bool empty_within(const cv::Mat& depth, int x, int y, int reach) {
   return false;
 }
 
+// True when a pixel of the 3x3 around (x, y) in `mask` (CV_8U) equals `mark`.
+bool marked_beside(const cv::Mat& mask, int x, int y, std::uint8_t mark) {
+  const int x0 = std::max(0, x - 1), x1 = std::min(mask.cols - 1, x + 1);
+  for (int yy = std::max(0, y - 1); yy <= std::min(mask.rows - 1, y + 1); ++yy) {
+    const auto* row = mask.ptr<std::uint8_t>(yy);
+    for (int xx = x0; xx <= x1; ++xx)
+      if (row[xx] == mark) return true;
+  }
+  return false;
+}
+
 constexpr int kMaxClosePx = 15;
 
 // Fills `kernel` (top-left k x k) with a disc of diameter k.
@@ -205,17 +216,9 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
         for (int x = 0; x < w; ++x) {
           const int d = row[x];
           if (d == 0) continue;
-          if (pass > 0) {
-            // Only a pixel beside one the pass before dropped at a body-wall
-            // gap can answer differently now (`valid` holds those drops).
-            bool dropped_beside = false;
-            const int xa = std::max(0, x - 1), xb = std::min(w - 1, x + 1);
-            for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1) && !dropped_beside; ++yy) {
-              const auto* m = valid.ptr<std::uint8_t>(yy);
-              for (int xx = xa; xx <= xb && !dropped_beside; ++xx) dropped_beside = m[xx] == pass;
-            }
-            if (!dropped_beside) continue;
-          }
+          // Only a pixel beside one the pass before dropped at a body-wall gap
+          // can answer differently now (`valid` holds those drops).
+          if (pass > 0 && !marked_beside(valid, x, y, static_cast<std::uint8_t>(pass))) continue;
           const int tol = std::max(p.flying_tol_mm, d * p.flying_tol_per_mille / 1000);
           int agree = 0, nearer = 0, farther = 0;
           // Where the sensor lost a neighbour, the pixel past it in the same
@@ -285,29 +288,23 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
           if (near_min != 0 && far_max != 0 && d - near_min >= p.flying_wide_gap_mm &&
               far_max - d >= p.flying_wide_gap_mm && far_max - near_min >= p.flying_wall_gap_mm)
             need = std::max(need, p.flying_wide_min_neighbours);
-          if (agree < need && nearer > 0 && farther > 0) {
-            dst[x] = 0;
-            if (wall_gap) {
-              valid.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(pass + 1);
-              ++wall_drops;
-            }
-            ++stats.flying_px;
-          } else if (agree == 0 && nearer == 0 && empty_within(median, x, y, spike_reach)) {
-            // A lone spike in front of every neighbour, near the outline.
-            // Inside the body the median replaces it, but an outline pixel's
-            // 5x5 window holds up to 12 empty pixels, which sort first, and
-            // its median is then the smallest depth left: the spike.
-            // arm-across seed 1: a stuck pixel at 1.21 m just outside the
-            // body became the depth of the outline pixel next to it, and a
-            // silhouette vertex stood 0.96 m in front of the body (a streak
-            // across the kiosk preview); seed 13: two stuck pixels one and
-            // two pixels inside the outline did the same.
-            dst[x] = 0;
-            if (wall_gap) {
-              valid.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(pass + 1);
-              ++wall_drops;
-            }
-            ++stats.spike_px;
+          const bool flying = agree < need && nearer > 0 && farther > 0;
+          // A lone spike in front of every neighbour, near the outline.
+          // Inside the body the median replaces it, but an outline pixel's
+          // 5x5 window holds up to 12 empty pixels, which sort first, and its
+          // median is then the smallest depth left: the spike. arm-across
+          // seed 1: a stuck pixel at 1.21 m just outside the body became the
+          // depth of the outline pixel next to it, and a silhouette vertex
+          // stood 0.96 m in front of the body (a streak across the kiosk
+          // preview); seed 13: two stuck pixels one and two pixels inside the
+          // outline did the same.
+          const bool spike = !flying && agree == 0 && nearer == 0 && empty_within(median, x, y, spike_reach);
+          if (!flying && !spike) continue;
+          dst[x] = 0;
+          ++(flying ? stats.flying_px : stats.spike_px);
+          if (wall_gap) {
+            valid.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(pass + 1);
+            ++wall_drops;
           }
         }
       }

@@ -97,27 +97,38 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, GeometryQuality, ::testing::ValuesIn(cases()
                            return s;
                          });
 
-TEST(GeometryQualitySeeds, TheMeshIsValidOn200RandomSeeds) {
-  // The seeds are independent (each its own render and Reconstructor): one
-  // worker per core, so that `make test` (QUALITY_MET) takes half as long.
-  constexpr std::uint64_t kSeeds = 200;
-  std::vector<GeometryRun> runs(kSeeds);
+synth::ScenarioId scenario_of_seed(std::uint64_t seed) {
+  return synth::all_scenarios()[seed % synth::all_scenarios().size()];
+}
+
+// Seeds 1..count, the scenario by seed, each the capture frame alone through
+// its own Reconstructor (the background frame on odd seeds when
+// `background_on_odd`). The seeds are independent: one worker per core, so
+// that `make test` (QUALITY_MET) takes half as long.
+std::vector<GeometryRun> run_seeds(std::uint64_t count, synth::BoothKind booth, bool background_on_odd) {
+  std::vector<GeometryRun> runs(count);
   const unsigned workers = std::clamp(std::thread::hardware_concurrency(), 1u, 4u);
   std::vector<std::thread> pool;
   for (unsigned w = 0; w < workers; ++w)
-    pool.emplace_back([&runs, w, workers] {
-      for (std::uint64_t seed = 1 + w; seed <= kSeeds; seed += workers) {
+    pool.emplace_back([&runs, count, booth, background_on_odd, w, workers] {
+      for (std::uint64_t seed = 1 + w; seed <= count; seed += workers) {
         synth::SynthParams params;
-        params.scenario = synth::all_scenarios()[seed % synth::all_scenarios().size()];
-        params.booth = synth::BoothKind::Open;
+        params.scenario = scenario_of_seed(seed);
+        params.booth = booth;
         params.seed = seed;
-        runs[seed - 1] = test::reconstruct_capture_frame(params, false);
+        runs[seed - 1] = test::reconstruct_capture_frame(params, background_on_odd && seed % 2 == 1);
       }
     });
   for (auto& t : pool) t.join();
+  return runs;
+}
+
+TEST(GeometryQualitySeeds, TheMeshIsValidOn200RandomSeeds) {
+  constexpr std::uint64_t kSeeds = 200;
+  const std::vector<GeometryRun> runs = run_seeds(kSeeds, synth::BoothKind::Open, false);
   int invalid = 0;
   for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
-    const auto scenario = synth::all_scenarios()[seed % synth::all_scenarios().size()];
+    const auto scenario = scenario_of_seed(seed);
     const GeometryRun& r = runs[seed - 1];
     EXPECT_TRUE(r.ok) << "seed " << seed << ": " << r.error;
     EXPECT_EQ(r.report.visible_spikes, 0) << "seed " << seed << ": visible vertices more than 0.2 m off the seen surface";
@@ -142,26 +153,12 @@ TEST(GeometryQualitySeeds, TheWallBoothsSilhouetteKeepsNoMixedPixelOn60RandomSee
   // rules). Wall and floor in view, every scenario, with the empty-booth
   // background on odd seeds and floor-plane removal on even ones.
   constexpr std::uint64_t kSeeds = 60;
-  std::vector<GeometryRun> runs(kSeeds);
-  const unsigned workers = std::clamp(std::thread::hardware_concurrency(), 1u, 4u);
-  std::vector<std::thread> pool;
-  auto scenario_of = [](std::uint64_t seed) { return synth::all_scenarios()[seed % synth::all_scenarios().size()]; };
-  for (unsigned w = 0; w < workers; ++w)
-    pool.emplace_back([&runs, &scenario_of, w, workers] {
-      for (std::uint64_t seed = 1 + w; seed <= kSeeds; seed += workers) {
-        synth::SynthParams params;
-        params.scenario = scenario_of(seed);
-        params.booth = synth::BoothKind::WallFloor;
-        params.seed = seed;
-        runs[seed - 1] = test::reconstruct_capture_frame(params, seed % 2 == 1);
-      }
-    });
-  for (auto& t : pool) t.join();
+  const std::vector<GeometryRun> runs = run_seeds(kSeeds, synth::BoothKind::WallFloor, true);
   int failing = 0;
   double worst_rms_mm = 0;
   for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
     const GeometryRun& r = runs[seed - 1];
-    const std::string name(synth::scenario_name(scenario_of(seed)));
+    const std::string name(synth::scenario_name(scenario_of_seed(seed)));
     EXPECT_TRUE(r.ok) << "seed " << seed << ": " << r.error;
     if (!r.ok) continue;
     EXPECT_EQ(r.report.visible_spikes, 0) << "seed " << seed << " " << name << ": visible vertices more than 0.2 m off";

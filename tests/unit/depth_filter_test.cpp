@@ -31,15 +31,22 @@ int count_nonzero(const DepthImage& img) {
   return n;
 }
 
+// Neither median nor closing: what the range gate and the pixel rejection
+// leave.
+DepthFilterParams rejection_only() {
+  DepthFilterParams p;
+  p.median_px = 1;
+  p.close_px = 1;
+  return p;
+}
+
 TEST(DepthFilter, RangeGateZeroesTooNearAndTooFar) {
   DepthImage in(40, 30);
   for (int y = 0; y < 30; ++y)
     for (int x = 0; x < 40; ++x) in.at(x, y) = x < 10 ? 200 : (x < 30 ? 1500 : 6000);
   DepthImage out(40, 30);
   DepthFilter filter(small_limits());
-  DepthFilterParams p;
-  p.median_px = 1;
-  p.close_px = 1;
+  DepthFilterParams p = rejection_only();
   auto stats = filter.run(in.view(), out.view(), p);
   ASSERT_TRUE(stats) << stats.error().message;
   EXPECT_EQ(stats->gated_px, 20 * 30) << "10 columns too near + 10 too far";
@@ -57,9 +64,7 @@ TEST(DepthFilter, BadPixelMaskDropsMarkedPixels) {
   bad.at(10, 11) = 255;
   DepthImage out(20, 20);
   DepthFilter filter(small_limits());
-  DepthFilterParams p;
-  p.median_px = 1;
-  p.close_px = 1;
+  DepthFilterParams p = rejection_only();
   auto stats = filter.run(in.view(), out.view(), p, bad.view());
   ASSERT_TRUE(stats) << stats.error().message;
   EXPECT_EQ(stats->bad_px, 2);
@@ -142,7 +147,7 @@ TEST(DepthFilter, ALoneSpikeBesideTheOutlineDoesNotBecomeTheOutlinesDepth) {
   EXPECT_EQ(out.at(35, 25), 1500);
 }
 
-// Copies `rows` x `cols` depths into a 40x30 image, top-left at (10, 10).
+// Copies an R x C patch of depths into a 40x30 image, top-left at (10, 10).
 template <std::size_t R, std::size_t C>
 DepthImage patch_image(const std::uint16_t (&patch)[R][C]) {
   DepthImage img(40, 30);
@@ -171,11 +176,8 @@ TEST(DepthFilter, AMixedPixelOneLostPixelFromTheNearerSurfaceIsDropped) {
       {3200, 3216, 3220, 3195, 3199, 3210, 0, 0, 2156, 2137, 2134, 2138},
       {3195, 3209, 3176, 3187, 3189, 3228, 0, 2361, 0, 2147, 2135, 2138}};
   DepthFilter filter(small_limits());
-  DepthFilterParams rejection_only;
-  rejection_only.median_px = 1;
-  rejection_only.close_px = 1;
   DepthImage in = patch_image(leg), out(40, 30);
-  auto stats = filter.run(in.view(), out.view(), rejection_only);
+  auto stats = filter.run(in.view(), out.view(), rejection_only());
   ASSERT_TRUE(stats) << stats.error().message;
   EXPECT_EQ(out.at(16, 15), 0) << "the mixed pixel at 2.747 m";
   EXPECT_EQ(out.at(17, 14), 0) << "its agreeing mixed neighbour at 2.730 m";
@@ -205,7 +207,7 @@ TEST(DepthFilter, AMixedPixelOneLostPixelFromTheNearerSurfaceIsDropped) {
       {3177, 3203, 3198, 3184, 3201, 3211, 0, 0, 2159, 2154, 2144, 2136},
       {3189, 3190, 3200, 3215, 3195, 3176, 0, 2184, 2164, 2155, 2147, 2146}};
   in = patch_image(flank);
-  stats = filter.run(in.view(), out.view(), rejection_only);
+  stats = filter.run(in.view(), out.view(), rejection_only());
   ASSERT_TRUE(stats);
   EXPECT_EQ(out.at(16, 14), 2182) << "the flank pixel";
   EXPECT_EQ(out.at(14, 14), 0) << "the mixed pixel at 2.587 m beside it";
@@ -230,9 +232,7 @@ TEST(DepthFilter, AMixedPixelFarFromBothSidesNeedsThreeAgreeingNeighbours) {
       {2142, 2137, 2165, 2144, 2176, 2153, 2166, 2176, 0, 2774, 3181, 3216, 3215},
       {2142, 2151, 2147, 2163, 2165, 2172, 2160, 2186, 0, 0, 3207, 3226, 3189}};
   DepthFilter filter(small_limits());
-  DepthFilterParams p;
-  p.median_px = 1;
-  p.close_px = 1;
+  DepthFilterParams p = rejection_only();
   const DepthImage in = patch_image(shoulder);
   DepthImage out(40, 30);
   auto stats = filter.run(in.view(), out.view(), p);
@@ -265,9 +265,7 @@ TEST(DepthFilter, ARunOfMixedPixelsTwoDeepIsDroppedWhole) {
       {2145, 2146, 2157, 2153, 0, 2619, 3209, 3199, 3197, 3185, 3192},
       {2141, 2146, 2163, 2155, 2176, 2792, 3199, 3212, 3188, 3190, 3194}};
   DepthFilter filter(small_limits());
-  DepthFilterParams p;
-  p.median_px = 1;
-  p.close_px = 1;
+  DepthFilterParams p = rejection_only();
   const DepthImage in = patch_image(edge);
   DepthImage out(40, 30);
   auto stats = filter.run(in.view(), out.view(), p);
