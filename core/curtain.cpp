@@ -73,7 +73,7 @@ bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2
   // Endpoint depths: the first and last valid pixel between the endpoints.
   // Pixels without depth between them (a sensor drops pixels along
   // discontinuities) are skipped; none valid at all means no surface to judge.
-  float z0 = 0.f, z1 = 0.f;
+  float z0 = 0.f, z1 = 0.f, pixel_jump = 0.f;  // pixel_jump: largest change between neighbouring pixels
   bool gap = false;
   for (int i = 0; i <= inner; ++i) {
     const OpenMesh::Vec2f p = p0 + d * (static_cast<float>(i) / static_cast<float>(inner));
@@ -82,6 +82,7 @@ bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2
       gap = true;
       continue;
     }
+    if (z1 != 0.f) pixel_jump = std::max(pixel_jump, std::abs(static_cast<float>(z) - z1));
     if (z0 == 0.f) z0 = z;
     z1 = z;
   }
@@ -124,7 +125,21 @@ bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2
   // discontinuity already, so only the noise floor applies there).
   const double typical = std::max<double>({before, after, params.noise_mm});
   if (gap) return jump >= params.step_ratio * params.noise_mm;
-  return jump >= params.step_ratio * typical * inner;
+  if (jump >= params.step_ratio * typical * inner) return true;
+  // The whole-edge test spreads the jump over the edge's length. Where a
+  // forearm crosses its own upper arm, an edge of 3-5 pixels runs from the
+  // upper arm, which slopes toward the camera under the forearm (11-14 mm a
+  // pixel after the 5x5 median), to the forearm, and the 60-mm jump, all of
+  // it between two pixels, is less than twice that slope over the edge: the
+  // curtain stayed (both-arms noise seeds 2, 4, 10, 11 and 14). A jump
+  // between neighbouring pixels is a step when the near side is the flatter
+  // one. Where the near side slopes too, the torso's flank turning away in
+  // front of the far arm (side-step), the jump stays surface: cutting it
+  // there opened the hole behind the forearm onto the silhouette, and no
+  // hole was found (side-step seed 5).
+  if (!params.pixel_jump) return false;
+  const float near_slope = z0 < z1 ? before : after, far_slope = z0 < z1 ? after : before;
+  return near_slope < far_slope && pixel_jump >= params.min_step_mm && pixel_jump >= params.step_ratio * typical;
 }
 
 void CurtainRemover::copy_vertex_marks(Mesh::VertexHandle from, Mesh::VertexHandle to) noexcept {

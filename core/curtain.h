@@ -70,6 +70,12 @@ struct CurtainParams {
   double min_step_mm = 30.0;
   double step_ratio = 2.0;
   double noise_mm = 4.0;  // floor for the median change per pixel (sensor noise, quantisation)
+  // An edge that fails that whole-edge test is still a step when the jump
+  // sits between two neighbouring pixels along it: that change at least
+  // min_step_mm and step_ratio times the steeper side's slope, with the
+  // nearer side the flatter one (an arm beside its rim is seen face-on; the
+  // surface it hides slopes up to it). false = the whole-edge test alone.
+  bool pixel_jump = true;
   // An occluding part has at least this many near-side vertices; smaller
   // groups are steps on the body's own flanks (measured on the synth
   // scenes: one or two vertices each along the outline and the feet) and
@@ -132,6 +138,8 @@ class CurtainRemover {
   static double edge_weight(const Mesh& mesh, Mesh::EdgeHandle eh);
   // The step test on the depth profile between two pixel positions; z0_mm and
   // z1_mm are the endpoints' depths when known (both > 0), else the image's.
+  // True when the profile is a step (CurtainParams above), false for a ramp,
+  // a jump under min_step_mm, or a profile with no context on a side.
   bool is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2f p1, const CurtainParams& params,
                float z0_mm = 0.f, float z1_mm = 0.f);
 

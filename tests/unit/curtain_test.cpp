@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <initializer_list>
 #include <new>
 
 #include "core/bridge.h"
@@ -263,6 +264,47 @@ TEST(Curtain, ComparesVariantsOnTheTestScenes) {
       EXPECT_EQ(e4, 0) << v.name << ": ramp edges removed";
     }
   }
+}
+
+// The step test on one line of depth, as the 5x5 median left it in a synth
+// recording; `at` is the edge's first pixel, `to` its last.
+bool step_on_line(std::initializer_list<std::uint16_t> line, bool vertical, int at, int to,
+                  const CurtainParams& params = {}) {
+  const int n = static_cast<int>(line.size());
+  DepthImage depth(vertical ? 1 : n, vertical ? n : 1);
+  int i = 0;
+  for (std::uint16_t z : line) (vertical ? depth.at(0, i) : depth.at(i, 0)) = z, ++i;
+  auto pixel = [&](int k) { return vertical ? OpenMesh::Vec2f(0.f, float(k)) : OpenMesh::Vec2f(float(k), 0.f); };
+  CurtainRemover remover(small_limits());
+  return remover.is_step(depth.view(), pixel(at), pixel(to), params);
+}
+
+TEST(CurtainStep, AOnePixelJumpFromAForearmToTheUpperArmItCrossesIsAStep) {
+  // both-arms seed 2, column 345, rows 170-189: the left upper arm slopes
+  // toward the camera (11-15 mm a pixel) down to row 180, then the forearm in
+  // front of it, flat at 1.96 m. The mesh's edge runs from row 182 to row
+  // 179: 60 mm over 3 pixels, 40 of them between rows 180 and 181.
+  const std::initializer_list<std::uint16_t> column = {2107, 2092, 2092, 2092, 2077, 2071, 2065,
+                                                       2051, 2036, 2020, 2006, 1966, 1960, 1959,
+                                                       1956, 1954, 1952, 1954, 1954, 1956};
+  EXPECT_TRUE(step_on_line(column, true, 12, 9));
+  EXPECT_TRUE(step_on_line(column, true, 9, 12)) << "either direction";
+  CurtainParams whole_edge;
+  whole_edge.pixel_jump = false;
+  EXPECT_FALSE(step_on_line(column, true, 12, 9, whole_edge))
+      << "the whole-edge test alone reads it as a ramp: 60 mm < 2 x 14 mm x 3 pixels";
+}
+
+TEST(CurtainStep, AJumpWhoseNearSideSlopesStaysSurface) {
+  // side-step seed 5, row 178, columns 336-357: the torso's flank turning
+  // away (6-17 mm a pixel) up to 2.200 m, then the far upper arm behind it,
+  // flat at 2.27 m. The jump between columns 348 and 349 is 49 mm, over twice
+  // the steeper side's slope, but the near side is the sloping one.
+  const std::initializer_list<std::uint16_t> row = {2107, 2109, 2114, 2121, 2128, 2132, 2136, 2144,
+                                                    2150, 2156, 2166, 2183, 2200, 2249, 2264, 2268,
+                                                    2269, 2269, 2270, 2274, 2274, 2274};
+  EXPECT_FALSE(step_on_line(row, false, 16, 12));
+  EXPECT_FALSE(step_on_line(row, false, 12, 16));
 }
 
 TEST(Curtain, RejectsAMeshOverItsLimits) {
