@@ -273,8 +273,14 @@ bool step_on_line(std::initializer_list<std::uint16_t> line, bool vertical, int 
   const int n = static_cast<int>(line.size());
   DepthImage depth(vertical ? 1 : n, vertical ? n : 1);
   int i = 0;
-  for (std::uint16_t z : line) (vertical ? depth.at(0, i) : depth.at(i, 0)) = z, ++i;
-  auto pixel = [&](int k) { return vertical ? OpenMesh::Vec2f(0.f, float(k)) : OpenMesh::Vec2f(float(k), 0.f); };
+  for (std::uint16_t z : line) {
+    (vertical ? depth.at(0, i) : depth.at(i, 0)) = z;
+    ++i;
+  }
+  auto pixel = [&](int k) {
+    const float at_k = static_cast<float>(k);
+    return vertical ? OpenMesh::Vec2f(0.f, at_k) : OpenMesh::Vec2f(at_k, 0.f);
+  };
   CurtainRemover remover(small_limits());
   return remover.is_step(depth.view(), pixel(at), pixel(to), params);
 }
@@ -298,8 +304,10 @@ TEST(CurtainStep, AOnePixelJumpFromAForearmToTheUpperArmItCrossesIsAStep) {
 TEST(CurtainStep, AJumpWhoseNearSideSlopesStaysSurface) {
   // side-step seed 5, row 178, columns 336-357: the torso's flank turning
   // away (6-17 mm a pixel) up to 2.200 m, then the far upper arm behind it,
-  // flat at 2.27 m. The jump between columns 348 and 349 is 49 mm, over twice
-  // the steeper side's slope, but the near side is the sloping one.
+  // flat at 2.27 m. The edge from column 352 to 348 fails the whole-edge test
+  // (69 mm < 2 x 10 mm x 4 pixels); its jump between columns 348 and 349, 49
+  // mm, is over the 30-mm minimum and twice the steeper side's slope, so only
+  // the near side's slope keeps it surface.
   const std::initializer_list<std::uint16_t> row = {2107, 2109, 2114, 2121, 2128, 2132, 2136, 2144,
                                                     2150, 2156, 2166, 2183, 2200, 2249, 2264, 2268,
                                                     2269, 2269, 2270, 2274, 2274, 2274};
