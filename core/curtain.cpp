@@ -73,7 +73,7 @@ bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2
   // Endpoint depths: the first and last valid pixel between the endpoints.
   // Pixels without depth between them (a sensor drops pixels along
   // discontinuities) are skipped; none valid at all means no surface to judge.
-  float z0 = 0.f, z1 = 0.f, pixel_jump = 0.f;  // pixel_jump: largest change between neighbouring pixels
+  float z0 = 0.f, z1 = 0.f, largest_pixel_change = 0.f;  // between neighbouring pixels
   bool gap = false;
   for (int i = 0; i <= inner; ++i) {
     const OpenMesh::Vec2f p = p0 + d * (static_cast<float>(i) / static_cast<float>(inner));
@@ -82,7 +82,7 @@ bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2
       gap = true;
       continue;
     }
-    if (z1 != 0.f) pixel_jump = std::max(pixel_jump, std::abs(static_cast<float>(z) - z1));
+    if (z1 != 0.f) largest_pixel_change = std::max(largest_pixel_change, std::abs(static_cast<float>(z) - z1));
     if (z0 == 0.f) z0 = z;
     z1 = z;
   }
@@ -139,7 +139,8 @@ bool CurtainRemover::is_step(DepthView depth, OpenMesh::Vec2f p0, OpenMesh::Vec2
   // hole was found (side-step seed 5).
   if (!params.pixel_jump) return false;
   const float near_slope = z0 < z1 ? before : after, far_slope = z0 < z1 ? after : before;
-  return near_slope < far_slope && pixel_jump >= params.min_step_mm && pixel_jump >= params.step_ratio * typical;
+  return near_slope < far_slope && largest_pixel_change >= params.min_step_mm &&
+         largest_pixel_change >= params.step_ratio * typical;
 }
 
 void CurtainRemover::copy_vertex_marks(Mesh::VertexHandle from, Mesh::VertexHandle to) noexcept {

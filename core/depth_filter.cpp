@@ -22,6 +22,12 @@ bool empty_within(const cv::Mat& depth, int x, int y, int reach) {
   return false;
 }
 
+// Zeroes a CV_8U image row by row: Mat::setTo converts its Scalar through a
+// heap-allocated Mat, and a warm run must not allocate.
+void clear_mask(cv::Mat& mask) {
+  for (int y = 0; y < mask.rows; ++y) std::memset(mask.ptr(y), 0, static_cast<std::size_t>(mask.cols));
+}
+
 // True when a pixel of the 3x3 around (x, y) in `mask` (CV_8U) equals `mark`.
 bool marked_beside(const cv::Mat& mask, int x, int y, std::uint8_t mark) {
   const int x0 = std::max(0, x - 1), x1 = std::min(mask.cols - 1, x + 1);
@@ -79,8 +85,7 @@ int find_zero(const std::uint8_t* p, int x, int end) {
 // at most one run: the stack's capacity of w*h never grows.
 void mark_outside(const cv::Mat& valid, cv::Mat& outside, std::vector<std::int32_t>& stack) {
   const int w = valid.cols, h = valid.rows;
-  // Row by row: Mat::setTo converts its Scalar through a heap-allocated Mat.
-  for (int y = 0; y < h; ++y) std::memset(outside.ptr(y), 0, static_cast<std::size_t>(w));
+  clear_mask(outside);
   stack.clear();
   // Marks the unmarked run of zero pixels through (x, y); returns its right end.
   auto push_run = [&](int x, int y, const std::uint8_t* v, std::uint8_t* o) {
@@ -195,9 +200,7 @@ Result<DepthFilterStats> DepthFilter::run(DepthView in, DepthMutView out, const 
     // flying_wall_gap_mm), so edges between body parts are tested once.
     // `valid` is scratch until the median: the pass (1, 2, ...) that dropped
     // each pixel at a body-wall gap.
-    // (Cleared row by row: cv::Mat::setTo allocates.)
-    if (p.flying_min_neighbours > 0)
-      for (int y = 0; y < h; ++y) std::memset(valid.ptr<std::uint8_t>(y), 0, static_cast<std::size_t>(w));
+    if (p.flying_min_neighbours > 0) clear_mask(valid);
     int wall_drops = 1;  // at body-wall gaps in the pass before: none, and the next has nothing to do
     for (int pass = 0; pass < std::max(p.flying_wall_passes, 1) && p.flying_min_neighbours > 0 && wall_drops > 0;
          ++pass) {
