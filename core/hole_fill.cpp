@@ -269,7 +269,14 @@ Result<void> HoleFiller::triangulate(Mesh& mesh, std::span<const Mesh::VertexHan
       sum += mesh.calc_edge_length(heh);
       ++count;
     }
-    sigma_loop_[static_cast<std::size_t>(i)] = count ? static_cast<float>(sum / count) : 0.f;
+    if (count == 0) {
+      // A vertex the loop brings in unjoined (core/loop_outline): the length
+      // of its two loop edges stands for the edges it does not have.
+      const auto prev = loop[static_cast<std::size_t>((i + n - 1) % n)], next = loop[static_cast<std::size_t>((i + 1) % n)];
+      sum = (mesh.point(vh) - mesh.point(prev)).norm() + (mesh.point(vh) - mesh.point(next)).norm();
+      count = 2;
+    }
+    sigma_loop_[static_cast<std::size_t>(i)] = static_cast<float>(sum / count);
     loop_index_[static_cast<std::size_t>(i)] = {vh.idx(), i};
     const auto h = mesh.find_halfedge(vh, loop[static_cast<std::size_t>((i + 1) % n)]);
     // A bridge edge (no halfedge yet) has no face outside the loop.

@@ -101,6 +101,8 @@ class HoleFiller {
   // loop[i] -> loop[i+1] is a bridge edge (core/hole_loop.h) that the fill
   // creates as a side of one of its faces; the two vertices must then not be
   // joined by an edge already (unless by a boundary halfedge in loop order).
+  // A loop vertex with no edges at all (core/loop_outline adds them) must
+  // have bridge edges on both sides; its scale is its two loop edges' mean.
   // A loop that passes a vertex more than once is split there into simple
   // loops, each filled on its own with the same hole_id; the result is an
   // error only when none of them could be filled (HoleFillStats::loops and

@@ -2,6 +2,8 @@
 
 #include <cstddef>
 
+#include "core/loop_outline.h"
+
 namespace boothscan::core {
 
 MeshCapacity mesh_capacity(const Limits& limits) {
@@ -9,7 +11,8 @@ MeshCapacity mesh_capacity(const Limits& limits) {
   // holes; a triangulation has at most ~2 faces and ~3 edges per vertex.
   const auto faces = static_cast<std::size_t>(limits.max_triangles);
   const auto vertices = static_cast<std::size_t>(limits.max_samples + limits.max_contour_points) +
-                        static_cast<std::size_t>(limits.max_holes) * limits.max_loop_vertices * 2;
+                        static_cast<std::size_t>(limits.max_holes) *
+                            (static_cast<std::size_t>(limits.max_loop_vertices) * 2 + kMaxOutlineVerticesPerLoop);
   return {vertices, faces * 3 / 2 + vertices, faces};
 }
 

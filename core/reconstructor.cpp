@@ -65,6 +65,7 @@ struct Reconstructor::Impl {
   CurtainRemover curtain;
   BridgeBuilder bridge;
   LoopTrimmer trimmer;
+  LoopOutliner outliner;
   HoleFiller filler;
   CollapsedAreaRepair repair;
   VertexSplitter splitter;
@@ -104,6 +105,7 @@ struct Reconstructor::Impl {
         curtain(l),
         bridge(l),
         trimmer(l),
+        outliner(l),
         filler(l),
         repair(l),
         splitter(l),
@@ -410,7 +412,20 @@ void Reconstructor::Impl::fill_holes(const Intrinsics& k) {
     LoopTrimStats trimmed_stats;
     const BoundaryLoop trimmed = trimmer.trim(mesh, loop, params.loop_trim, trimmed_stats);
     stats.loop_vertices_left_out += trimmed_stats.vertices_left_out;
-    auto filled = filler.fill(mesh, trimmed.vertices, hole_id, k, params.fill, trimmed.bridge_after);
+    const std::size_t before_bend = mesh.n_vertices();
+    LoopOutlineStats bent_stats;
+    const BoundaryLoop bent = outliner.bend(mesh, trimmed, k, params.loop_outline, bent_stats);
+    auto filled = filler.fill(mesh, bent.vertices, hole_id, k, params.fill, bent.bridge_after);
+    if (!filled && bent_stats.vertices_added > 0 && filled.error().code != Errc::Solver) {
+      // The bent loop could not be filled and the mesh is as it was (a
+      // solver failure leaves the faces in place, on the new vertices too):
+      // its new vertices go, and the straight loop is tried.
+      for (std::size_t i = before_bend; i < before_bend + static_cast<std::size_t>(bent_stats.vertices_added); ++i)
+        mesh.delete_vertex(Mesh::VertexHandle(static_cast<int>(i)), false);
+      bent_stats = {};
+      filled = filler.fill(mesh, trimmed.vertices, hole_id, k, params.fill, trimmed.bridge_after);
+    }
+    stats.outline_vertices_added += bent_stats.vertices_added;
     // Each outcome is counted (and so reported in scan.json).
     if (filled) {
       ++stats.holes_filled;

@@ -25,6 +25,7 @@
 #include "core/error.h"
 #include "core/frame.h"
 #include "core/hole_fill.h"
+#include "core/loop_outline.h"
 #include "core/loop_trim.h"
 #include "core/limits.h"
 #include "core/mesh.h"
@@ -49,6 +50,7 @@ struct ReconstructParams {
   CurtainParams curtain;
   BridgeParams bridge;
   LoopTrimParams loop_trim;  // loop vertices on the occluder left out of the fill (loop_trim.h)
+  LoopOutlineParams loop_outline;  // bridges across the outline bent to follow it (loop_outline.h)
   HoleFillParams fill;  // Liepa with refinement and checked fairing (hole_fill.h)
   ColumnPriorParams column_prior;  // filled depth from the seen surface above and below (column_prior.h)
   RepairParams repair;
@@ -137,6 +139,7 @@ struct ReconstructStats {
   int holes_left_open = 0;    // fill refused and taken back whole (the mesh is as before there)
   int holes_too_long = 0;     // loops over core.limits.max_loop_vertices, left open (reported)
   int loop_vertices_left_out = 0;  // hole-loop vertices on the occluder the fill went past (LoopTrimParams)
+  int outline_vertices_added = 0;  // loop vertices added where a bridge crosses the outline (LoopOutlineParams)
   int filled_vertices_from_columns = 0;  // filled vertices given the depth above and below them (ColumnPriorParams)
   int occluders = 0;
   int repair_triangles = 0;
