@@ -62,5 +62,18 @@ TEST(HoleLoops, ALoopDroppedAsANotchGivesItsChainsBackOnATurnedBody) {
   for (const std::uint64_t seed : {6, 8, 9}) expect_filled(synth::ScenarioId::SideStep, seed, 0.85);
 }
 
+// Where a forearm crosses the torso's flank, the sensor loses the outline's
+// pixels next to the arm, and the straight bridge between the last outline
+// vertices above and below it left the flank behind the arm unfilled
+// (arm-across seed 1: 90.2 %, both-arms seed 1: 87.4 %). The bridge now
+// follows the outline seen beyond its ends (core/loop_outline): 94.0 and
+// 89.9 %.
+TEST(HoleLoops, TheHoleReachesTheFlankBehindAForearmThatCrossesIt) {
+  const test::GeometryRun one = expect_filled(synth::ScenarioId::ArmAcross, 1, 0.93);
+  EXPECT_GT(one.stats.outline_vertices_added, 0);
+  const test::GeometryRun two = expect_filled(synth::ScenarioId::BothArms, 1, 0.89);
+  EXPECT_GT(two.stats.outline_vertices_added, 0);
+}
+
 }  // namespace
 }  // namespace boothscan::core
