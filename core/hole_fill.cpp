@@ -272,7 +272,8 @@ Result<void> HoleFiller::triangulate(Mesh& mesh, std::span<const Mesh::VertexHan
     if (count == 0) {
       // A vertex the loop brings in unjoined (core/loop_outline): the length
       // of its two loop edges stands for the edges it does not have.
-      const auto prev = loop[static_cast<std::size_t>((i + n - 1) % n)], next = loop[static_cast<std::size_t>((i + 1) % n)];
+      const auto prev = loop[static_cast<std::size_t>((i + n - 1) % n)];
+      const auto next = loop[static_cast<std::size_t>((i + 1) % n)];
       sum = (mesh.point(vh) - mesh.point(prev)).norm() + (mesh.point(vh) - mesh.point(next)).norm();
       count = 2;
     }

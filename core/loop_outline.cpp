@@ -38,14 +38,11 @@ double outline_offset(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHand
     const auto v = step.vertex(h);
     if (v == end || mesh.data(v).occluder != 0 || std::abs(mesh.point(v)[2] - z_end) > tol_m) break;
     const Vec2 p = pixel_of(mesh, v);
-    const double o = (p.x - e.x) * n.x + (p.y - e.y) * n.y;
-    if ((p.x - e.x) * away.x + (p.y - e.y) * away.y <= 0) {
-      h = step.next(h);
-      continue;
+    if ((p.x - e.x) * away.x + (p.y - e.y) * away.y > 0) {
+      offset = std::max(offset, (p.x - e.x) * n.x + (p.y - e.y) * n.y);
+      z_m = std::max(z_m, mesh.point(v)[2]);
+      found = true;
     }
-    offset = std::max(offset, o);
-    z_m = std::max(z_m, mesh.point(v)[2]);
-    found = true;
     h = step.next(h);
   }
   return offset;
@@ -72,6 +69,8 @@ BoundaryLoop LoopOutliner::bend(Mesh& mesh, const BoundaryLoop& loop, const Intr
     area2 += a.x * b.y - b.x * a.y;
   }
   const double side = area2 < 0 ? 1.0 : -1.0;
+  // The outline beyond a bridge's start runs on from it (next halfedges);
+  // the one before its end runs into it (previous halfedges).
   struct Forward {
     const Mesh& m;
     Mesh::VertexHandle vertex(Mesh::HalfedgeHandle h) const { return m.to_vertex_handle(h); }
@@ -83,9 +82,9 @@ BoundaryLoop LoopOutliner::bend(Mesh& mesh, const BoundaryLoop& loop, const Intr
     Mesh::HalfedgeHandle next(Mesh::HalfedgeHandle h) const { return m.prev_halfedge_handle(h); }
   };
 
+  if (n > vertices_.size()) return loop;
   std::size_t out = 0;
   int added = 0;
-  if (n > vertices_.size()) return loop;
   for (std::size_t i = 0; i < n; ++i) {
     const Mesh::VertexHandle a = loop.vertices[i], b = loop.vertices[(i + 1) % n];
     vertices_[out] = a;
@@ -107,12 +106,11 @@ BoundaryLoop LoopOutliner::bend(Mesh& mesh, const BoundaryLoop& loop, const Intr
     bool found_a = false, found_b = false;
     double za = 0, zb = 0;
     // The boundary goes on from a away from the hole, and comes into b from it.
-    const double off_a = std::min(params.max_offset_px,
-                                  outline_offset(mesh, mesh.next_halfedge_handle(h_in), a, nrm, Vec2{-d.x, -d.y}, params, found_a, za,
-                                                 Forward{mesh}));
-    const double off_b = std::min(params.max_offset_px,
-                                  outline_offset(mesh, mesh.prev_halfedge_handle(h_out), b, nrm, d, params, found_b, zb,
-                                                 Backward{mesh}));
+    const double off_a = std::min(params.max_offset_px, outline_offset(mesh, mesh.next_halfedge_handle(h_in), a, nrm,
+                                                                       Vec2{-d.x, -d.y}, params, found_a, za,
+                                                                       Forward{mesh}));
+    const double off_b = std::min(params.max_offset_px, outline_offset(mesh, mesh.prev_halfedge_handle(h_out), b, nrm,
+                                                                       d, params, found_b, zb, Backward{mesh}));
     if (!found_a || !found_b || std::max(off_a, off_b) < params.min_offset_px) continue;
     const int m = std::max(1, static_cast<int>(len / params.spacing_px) - 1);
     // The loop stays within core.limits.max_loop_vertices (the fill's limit).

@@ -25,8 +25,9 @@
 // occluder's rim, nor two parts' outlines across the gap between them.
 // A new vertex takes its depth from the two ends, interpolated: at each end
 // the deepest of the end and the outline vertices read there (the column
-// prior then corrects those with surface above and below in their column). A bent loop the fill refuses is filled straight
-// (the Reconstructor deletes the new vertices).
+// prior then corrects those with surface above and below in their column).
+// A bent loop the fill refuses is filled straight (the Reconstructor
+// deletes the new vertices).
 //
 // Measured (synth, open booth, seed 1): arm-across hidden completeness
 // 90.2 -> 94.0 %, both-arms 87.4 -> 89.9 %; over 46 noise-seed recordings

@@ -43,7 +43,8 @@ void build(Mesh& mesh, const std::function<bool(int, int)>& empty) {
   std::vector<LiftTriangle> triangles;
   const int n = kCells + 1;
   for (int r = 0; r < n; ++r)
-    for (int c = 0; c < n; ++c) points.push_back({u_of(c), v_of(r), empty(r, c) ? 0.f : 2000.f, VertexKind::Silhouette});
+    for (int c = 0; c < n; ++c)
+      points.push_back({u_of(c), v_of(r), empty(r, c) ? 0.f : 2000.f, VertexKind::Silhouette});
   for (int r = 0; r < kCells; ++r)
     for (int c = 0; c < kCells; ++c) {
       const int a = r * n + c;
