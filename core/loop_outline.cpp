@@ -16,6 +16,24 @@ Vec2 pixel_of(const Mesh& mesh, Mesh::VertexHandle v) {
   return {p[0], p[1]};
 }
 
+// The deepest unfiltered depth within radius_px pixels of `p` that lies
+// within tol_m of z_ref (metres; 0 when none). A contour point lies between
+// the last body pixel and the first empty one, so its own pixel is often
+// empty; and the 5x5 median reads an outline 10-40 mm nearer than the sensor
+// did (it counts the empty pixels beyond as the smallest values), most where
+// a flank falls away from the camera.
+double deepest_raw_m(DepthView raw, Vec2 p, double z_ref, double tol_m, int radius_px) {
+  double best = 0;
+  const int x = static_cast<int>(std::lround(p.x)), y = static_cast<int>(std::lround(p.y));
+  radius_px = std::min(radius_px, 3);
+  for (int yy = std::max(0, y - radius_px); yy <= std::min(raw.height - 1, y + radius_px); ++yy)
+    for (int xx = std::max(0, x - radius_px); xx <= std::min(raw.width - 1, x + radius_px); ++xx) {
+      const double d_m = raw.at(xx, yy) * 1e-3;
+      if (d_m > 0 && std::abs(d_m - z_ref) <= tol_m) best = std::max(best, d_m);
+    }
+  return best;
+}
+
 // How far the outline beyond `end` stands out of the bridge's line along the
 // outward normal n, pixels (0 when it does not), from the first
 // context_vertices vertices `step` walks along the boundary away from the
@@ -24,16 +42,18 @@ Vec2 pixel_of(const Mesh& mesh, Mesh::VertexHandle v) {
 // beside the bridge it is another part's outline across a gap (a torso's
 // flank and the upper arm beside it, both ending under the forearm), not
 // the same outline going on. `found` says whether any counted; `z_m` is the
-// deepest of `end` and the counted vertices (an outline's surface turns
-// away from the camera, and an upper arm's rim beside a flank is nearer).
+// deepest of `end` and the counted vertices, each read from the mesh and
+// from the unfiltered depth `raw` around it (an outline's surface turns away
+// from the camera, and an upper arm's rim beside a flank is nearer).
 template <class Step>
 double outline_offset(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHandle end, Vec2 n, Vec2 away,
-                      const LoopOutlineParams& params, bool& found, double& z_m, Step step) {
+                      const LoopOutlineParams& params, bool& found, double& z_m, Step step, DepthView raw) {
   const Vec2 e = pixel_of(mesh, end);
   const double z_end = mesh.point(end)[2], tol_m = params.max_depth_step_mm * 1e-3;
   double offset = 0;
   found = false;
   z_m = z_end;
+  if (params.raw_radius_px >= 0) z_m = std::max(z_m, deepest_raw_m(raw, e, z_end, tol_m, params.raw_radius_px));
   for (int i = 0; i < params.context_vertices && h.is_valid(); ++i) {
     const auto v = step.vertex(h);
     if (v == end || mesh.data(v).occluder != 0 || std::abs(mesh.point(v)[2] - z_end) > tol_m) break;
@@ -41,6 +61,8 @@ double outline_offset(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHand
     if ((p.x - e.x) * away.x + (p.y - e.y) * away.y > 0) {
       offset = std::max(offset, (p.x - e.x) * n.x + (p.y - e.y) * n.y);
       z_m = std::max(z_m, mesh.point(v)[2]);
+      if (params.raw_radius_px >= 0)
+        z_m = std::max(z_m, deepest_raw_m(raw, p, mesh.point(v)[2], tol_m, params.raw_radius_px));
       found = true;
     }
     h = step.next(h);
@@ -57,7 +79,7 @@ LoopOutliner::LoopOutliner(const Limits& limits) {
 }
 
 BoundaryLoop LoopOutliner::bend(Mesh& mesh, const BoundaryLoop& loop, const Intrinsics& k,
-                                const LoopOutlineParams& params, LoopOutlineStats& stats) {
+                                const LoopOutlineParams& params, LoopOutlineStats& stats, DepthView raw) {
   const std::size_t n = loop.vertices.size();
   if (!params.enabled || n < 3 || loop.bridge_after.size() < n || !k.valid() || !(params.spacing_px > 0)) return loop;
   // A loop of negative signed area (core/hole_loop.h) has the hole on the
@@ -108,9 +130,9 @@ BoundaryLoop LoopOutliner::bend(Mesh& mesh, const BoundaryLoop& loop, const Intr
     // The boundary goes on from a away from the hole, and comes into b from it.
     const double off_a = std::min(params.max_offset_px, outline_offset(mesh, mesh.next_halfedge_handle(h_in), a, nrm,
                                                                        Vec2{-d.x, -d.y}, params, found_a, za,
-                                                                       Forward{mesh}));
+                                                                       Forward{mesh}, raw));
     const double off_b = std::min(params.max_offset_px, outline_offset(mesh, mesh.prev_halfedge_handle(h_out), b, nrm,
-                                                                       d, params, found_b, zb, Backward{mesh}));
+                                                                       d, params, found_b, zb, Backward{mesh}, raw));
     if (!found_a || !found_b || std::max(off_a, off_b) < params.min_offset_px) continue;
     const int m = std::max(1, static_cast<int>(len / params.spacing_px) - 1);
     // The loop stays within core.limits.max_loop_vertices (the fill's limit).

@@ -24,14 +24,15 @@
 // the bridge: it joins one outline on both sides of the occluder, not an
 // occluder's rim, nor two parts' outlines across the gap between them.
 // A new vertex takes its depth from the two ends, interpolated: at each end
-// the deepest of the end and the outline vertices read there (the column
-// prior then corrects those with surface above and below in their column).
+// the deepest of the end and the outline vertices read there, in the mesh
+// and in the unfiltered depth around them (the column prior then corrects
+// those with surface above and below in their column).
 // A bent loop the fill refuses is filled straight (the Reconstructor
 // deletes the new vertices).
 //
 // Measured (synth, open booth, seed 1): arm-across hidden completeness
-// 90.2 -> 94.0 %, both-arms 87.4 -> 89.9 %; over 46 noise-seed recordings
-// (see max_depth_step_mm) 16 up, 2 down by at most 0.15 %.
+// 90.2 -> 95.1 %, both-arms 87.4 -> 89.9 %; over 46 noise-seed recordings
+// (see max_depth_step_mm and raw_radius_px) 18 up, none down.
 //
 // Fixed memory: loop storage sized from Limits::max_loop_vertices at
 // construction; the mesh gains at most kMaxOutlineVerticesPerLoop vertices per
@@ -73,6 +74,18 @@ struct LoopOutlineParams {
   // min_offset_px leave the edge straight.
   double max_offset_px = 8.0;
   double min_offset_px = 1.0;
+  // The depths read at each end are also read from the unfiltered depth
+  // image, the deepest pixel within this many pixels of each vertex (and
+  // within max_depth_step_mm of it; at most 3); -1 = the mesh's depth only. Measured
+  // over the 46 noise-seed recordings, mean hidden completeness
+  // arm-across / both-arms / side-step:
+  //   -1: 92.28 / 88.04 / 88.54 %
+  //    0: 92.47 / 88.04 / 88.54 %  (8 up, 1 down by 0.08, against -1)
+  //    1: 92.88 / 88.08 / 88.60 %  (16 up, 1 down: both-arms seed 5 by 0.7,
+  //       its hidden RMS 5.3 -> 8.6 mm; without the ends' own raw depth
+  //       92.69 % on arm-across, the rest the same)
+  // (max_depth_step_mm's figures are with -1.)
+  int raw_radius_px = 1;
 };
 
 struct LoopOutlineStats {
@@ -86,9 +99,10 @@ class LoopOutliner {
 
   // The loop with its outline-crossing bridge edges bent (valid until the
   // next bend()); `loop` itself when none is. Adds the new vertices to `mesh`
-  // (positions in metres on the rays of `k`'s pixels).
+  // (positions in metres on the rays of `k`'s pixels). `raw` is the capture's
+  // unfiltered depth (mm, 0 = none) on the grid of `k`; empty = not read.
   BoundaryLoop bend(Mesh& mesh, const BoundaryLoop& loop, const Intrinsics& k, const LoopOutlineParams& params,
-                    LoopOutlineStats& stats);
+                    LoopOutlineStats& stats, DepthView raw = {});
 
  private:
   std::vector<Mesh::VertexHandle> vertices_;

@@ -130,7 +130,7 @@ struct Reconstructor::Impl {
   Result<void> check_input(const CaptureView& capture) const;
   Result<ScanModel> run(const CaptureView& capture);
   Result<void> mesh_from_depth(const CaptureView& capture);
-  void fill_holes(const Intrinsics& k);
+  void fill_holes(const Intrinsics& k, DepthView raw);
   int keep_filled_behind_seen_surface(const Intrinsics& k);
   Result<void> recover_texture(const CaptureView& capture);
   void report_regions(const TrackStats& track, const TextureStats& texture);
@@ -337,7 +337,7 @@ Result<void> Reconstructor::Impl::mesh_from_depth(const CaptureView& capture) {
   // 8. fill
   t = Clock::now();
   if (params.fill_holes) {
-    fill_holes(k);
+    fill_holes(k, capture.depth_mm);
     // Counted after the second pass (stage 10), which moves the same vertices.
     if (auto prior = apply_column_prior(mesh, masked.view(), k, params.column_prior); !prior)
       return std::unexpected(prior.error());
@@ -405,7 +405,7 @@ int Reconstructor::Impl::keep_filled_behind_seen_surface(const Intrinsics& k) {
   return moved;
 }
 
-void Reconstructor::Impl::fill_holes(const Intrinsics& k) {
+void Reconstructor::Impl::fill_holes(const Intrinsics& k, DepthView raw) {
   std::uint16_t hole_id = 0;
   for (const BoundaryLoop& loop : bridge.loops()) {
     ++hole_id;
@@ -414,7 +414,7 @@ void Reconstructor::Impl::fill_holes(const Intrinsics& k) {
     stats.loop_vertices_left_out += trimmed_stats.vertices_left_out;
     const std::size_t before_bend = mesh.n_vertices();
     LoopOutlineStats bent_stats;
-    const BoundaryLoop bent = outliner.bend(mesh, trimmed, k, params.loop_outline, bent_stats);
+    const BoundaryLoop bent = outliner.bend(mesh, trimmed, k, params.loop_outline, bent_stats, raw);
     auto filled = filler.fill(mesh, bent.vertices, hole_id, k, params.fill, bent.bridge_after);
     if (!filled && bent_stats.vertices_added > 0 && filled.error().code != Errc::Solver) {
       // The bent loop could not be filled and the mesh is as it was (a

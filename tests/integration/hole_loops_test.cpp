@@ -66,7 +66,7 @@ TEST(HoleLoops, ALoopDroppedAsANotchGivesItsChainsBackOnATurnedBody) {
 // pixels next to the arm, and the straight bridge between the last outline
 // vertices above and below it left the flank behind the arm unfilled
 // (arm-across seed 1: 90.2 %, both-arms seed 1: 87.4 %). The bridge now
-// follows the outline seen beyond its ends (core/loop_outline): 94.0 and
+// follows the outline seen beyond its ends (core/loop_outline): 95.1 and
 // 89.9 %.
 TEST(HoleLoops, TheHoleReachesTheFlankBehindAForearmThatCrossesIt) {
   const test::GeometryRun one = expect_filled(synth::ScenarioId::ArmAcross, 1, 0.93);
