@@ -147,6 +147,41 @@ TEST(LoopOutline, ABridgeWhoseEndsTheSensorLostFollowsTheOutlineBeyondThem) {
   EXPECT_LE(leftmost_filled, u_of(1));
 }
 
+// The median reads an outline nearer than the sensor did; the ends' depths
+// are also read from the unfiltered depth around each vertex, the deepest
+// within max_depth_step_mm of the vertex (a pixel farther off is another
+// surface and is passed over).
+TEST(LoopOutline, NewVerticesTakeTheDeepestUnfilteredDepthAtTheEnds) {
+  const auto depth_of_new_vertices = [](int raw_mm, int raw_radius_px) {
+    Mesh mesh;
+    build(mesh, [](int r, int c) { return arm(r, c) || ((r == 17 || r == 25) && c < 3); });
+    NotchLoop loop = notch_loop(mesh, vertex_at(mesh, 17, 3), vertex_at(mesh, 25, 3));
+    const Intrinsics k = camera();
+    DepthImage raw(k.width, k.height);
+    for (int y = 0; y < k.height; ++y)
+      for (int x = 0; x < k.width; ++x) raw.at(x, y) = static_cast<std::uint16_t>(raw_mm);
+    const std::size_t vertices_before = mesh.n_vertices();
+    LoopOutliner outliner(test_limits());
+    LoopOutlineStats stats;
+    LoopOutlineParams params;
+    params.raw_radius_px = raw_radius_px;
+    outliner.bend(mesh, loop.view(), k, params, stats, raw.view());
+    EXPECT_GT(stats.vertices_added, 0);
+    double lo = 1e9, hi = 0;
+    for (std::size_t i = vertices_before; i < mesh.n_vertices(); ++i) {
+      const double z = mesh.point(Mesh::VertexHandle(static_cast<int>(i)))[2];
+      lo = std::min(lo, z);
+      hi = std::max(hi, z);
+    }
+    EXPECT_NEAR(hi - lo, 0.0, 1e-9) << "both ends read the same depth";
+    return lo;
+  };
+  EXPECT_NEAR(depth_of_new_vertices(2030, 1), 2.030, 1e-9);
+  EXPECT_NEAR(depth_of_new_vertices(2030, -1), 2.000, 1e-9) << "raw depth not read";
+  EXPECT_NEAR(depth_of_new_vertices(1990, 1), 2.000, 1e-9) << "a nearer raw depth does not pull it forward";
+  EXPECT_NEAR(depth_of_new_vertices(2080, 1), 2.000, 1e-9) << "80 mm deeper is another surface";
+}
+
 TEST(LoopOutline, ABridgeAlongAStraightOutlineStaysStraight) {
   Mesh mesh;
   build(mesh, arm);
