@@ -7,9 +7,7 @@ namespace boothscan::core {
 
 namespace {
 
-struct Vec2 {
-  double x = 0, y = 0;
-};
+using Vec2 = OpenMesh::Vec2d;  // pixels (u right, v down); | is the dot product
 
 Vec2 pixel_of(const Mesh& mesh, Mesh::VertexHandle v) {
   const auto p = mesh.data(v).pixel;
@@ -24,7 +22,7 @@ Vec2 pixel_of(const Mesh& mesh, Mesh::VertexHandle v) {
 // a flank falls away from the camera.
 double deepest_raw_m(DepthView raw, Vec2 p, double z_ref, double tol_m, int radius_px) {
   double best = 0;
-  const int x = static_cast<int>(std::lround(p.x)), y = static_cast<int>(std::lround(p.y));
+  const int x = static_cast<int>(std::lround(p[0])), y = static_cast<int>(std::lround(p[1]));
   radius_px = std::min(radius_px, 3);
   for (int yy = std::max(0, y - radius_px); yy <= std::min(raw.height - 1, y + radius_px); ++yy)
     for (int xx = std::max(0, x - radius_px); xx <= std::min(raw.width - 1, x + radius_px); ++xx) {
@@ -34,40 +32,45 @@ double deepest_raw_m(DepthView raw, Vec2 p, double z_ref, double tol_m, int radi
   return best;
 }
 
-// How far the outline beyond `end` stands out of the bridge's line along the
-// outward normal n, pixels (0 when it does not), from the first
-// context_vertices vertices `step` walks along the boundary away from the
-// hole. Only vertices that lie beyond `end` in the direction `away` (along
-// the bridge, away from its other end) count: where the boundary runs back
-// beside the bridge it is another part's outline across a gap (a torso's
-// flank and the upper arm beside it, both ending under the forearm), not
-// the same outline going on. `found` says whether any counted; `z_m` is the
-// deepest of `end` and the counted vertices, each read from the mesh and
-// from the unfiltered depth `raw` around it (an outline's surface turns away
-// from the camera, and an upper arm's rim beside a flank is nearer).
-template <class Step>
-double outline_offset(const Mesh& mesh, Mesh::HalfedgeHandle h, Mesh::VertexHandle end, Vec2 n, Vec2 away,
-                      const LoopOutlineParams& params, bool& found, double& z_m, Step step, DepthView raw) {
+// The outline beyond one end of a bridge, as read for bending it.
+struct OutlineSide {
+  bool found = false;  // a vertex counted
+  double offset_px = 0;  // how far the counted vertices stand out along the outward normal (>= 0)
+  double depth_m = 0;  // the deepest of the end and the counted vertices, mesh and unfiltered depth
+};
+
+// Reads the first context_vertices vertices along the boundary from `h`,
+// away from the hole: forward (next halfedges, their to-vertices) beyond a
+// bridge's start, backward (previous halfedges, their from-vertices) before
+// its end. Only vertices that lie beyond `end` in the direction `away`
+// (along the bridge, away from its other end) count: where the boundary runs
+// back beside the bridge it is another part's outline across a gap (a
+// torso's flank and the upper arm beside it, both ending under the
+// forearm), not the same outline going on. The depth is the deepest because
+// an outline's surface turns away from the camera, and an upper arm's rim
+// beside a flank is nearer.
+OutlineSide read_outline(const Mesh& mesh, Mesh::HalfedgeHandle h, bool forward, Mesh::VertexHandle end,
+                         Vec2 outward, Vec2 away, const LoopOutlineParams& params, DepthView raw) {
   const Vec2 e = pixel_of(mesh, end);
   const double z_end = mesh.point(end)[2], tol_m = params.max_depth_step_mm * 1e-3;
-  double offset = 0;
-  found = false;
-  z_m = z_end;
-  if (params.raw_radius_px >= 0) z_m = std::max(z_m, deepest_raw_m(raw, e, z_end, tol_m, params.raw_radius_px));
+  const bool read_raw = params.raw_radius_px >= 0;
+  OutlineSide side;
+  side.depth_m = z_end;
+  if (read_raw) side.depth_m = std::max(side.depth_m, deepest_raw_m(raw, e, z_end, tol_m, params.raw_radius_px));
   for (int i = 0; i < params.context_vertices && h.is_valid(); ++i) {
-    const auto v = step.vertex(h);
-    if (v == end || mesh.data(v).occluder != 0 || std::abs(mesh.point(v)[2] - z_end) > tol_m) break;
+    const auto v = forward ? mesh.to_vertex_handle(h) : mesh.from_vertex_handle(h);
+    const double z = mesh.point(v)[2];
+    if (v == end || mesh.data(v).occluder != 0 || std::abs(z - z_end) > tol_m) break;
     const Vec2 p = pixel_of(mesh, v);
-    if ((p.x - e.x) * away.x + (p.y - e.y) * away.y > 0) {
-      offset = std::max(offset, (p.x - e.x) * n.x + (p.y - e.y) * n.y);
-      z_m = std::max(z_m, mesh.point(v)[2]);
-      if (params.raw_radius_px >= 0)
-        z_m = std::max(z_m, deepest_raw_m(raw, p, mesh.point(v)[2], tol_m, params.raw_radius_px));
-      found = true;
+    if (((p - e) | away) > 0) {
+      side.found = true;
+      side.offset_px = std::max(side.offset_px, (p - e) | outward);
+      side.depth_m = std::max(side.depth_m, z);
+      if (read_raw) side.depth_m = std::max(side.depth_m, deepest_raw_m(raw, p, z, tol_m, params.raw_radius_px));
     }
-    h = step.next(h);
+    h = forward ? mesh.next_halfedge_handle(h) : mesh.prev_halfedge_handle(h);
   }
-  return offset;
+  return side;
 }
 
 }  // namespace
@@ -81,30 +84,9 @@ LoopOutliner::LoopOutliner(const Limits& limits) {
 BoundaryLoop LoopOutliner::bend(Mesh& mesh, const BoundaryLoop& loop, const Intrinsics& k,
                                 const LoopOutlineParams& params, LoopOutlineStats& stats, DepthView raw) {
   const std::size_t n = loop.vertices.size();
-  if (!params.enabled || n < 3 || loop.bridge_after.size() < n || !k.valid() || !(params.spacing_px > 0)) return loop;
-  // A loop of negative signed area (core/hole_loop.h) has the hole on the
-  // right of each edge as the image shows it (u right, v down), so outward is
-  // the edge's left, (-dv, du); the sign is read, not assumed.
-  double area2 = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec2 a = pixel_of(mesh, loop.vertices[i]), b = pixel_of(mesh, loop.vertices[(i + 1) % n]);
-    area2 += a.x * b.y - b.x * a.y;
-  }
-  const double side = area2 < 0 ? 1.0 : -1.0;
-  // The outline beyond a bridge's start runs on from it (next halfedges);
-  // the one before its end runs into it (previous halfedges).
-  struct Forward {
-    const Mesh& m;
-    Mesh::VertexHandle vertex(Mesh::HalfedgeHandle h) const { return m.to_vertex_handle(h); }
-    Mesh::HalfedgeHandle next(Mesh::HalfedgeHandle h) const { return m.next_halfedge_handle(h); }
-  };
-  struct Backward {
-    const Mesh& m;
-    Mesh::VertexHandle vertex(Mesh::HalfedgeHandle h) const { return m.from_vertex_handle(h); }
-    Mesh::HalfedgeHandle next(Mesh::HalfedgeHandle h) const { return m.prev_halfedge_handle(h); }
-  };
-
-  if (n > vertices_.size()) return loop;
+  if (!params.enabled || n < 3 || n > vertices_.size() || loop.bridge_after.size() < n || !k.valid() ||
+      !(params.spacing_px > 0))
+    return loop;
   std::size_t out = 0;
   int added = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -121,27 +103,28 @@ BoundaryLoop LoopOutliner::bend(Mesh& mesh, const BoundaryLoop& loop, const Intr
     const auto h_out = mesh.find_halfedge(b, loop.vertices[(i + 2) % n]);
     if (!h_in.is_valid() || !h_out.is_valid() || !mesh.is_boundary(h_in) || !mesh.is_boundary(h_out)) continue;
     const Vec2 pa = pixel_of(mesh, a), pb = pixel_of(mesh, b);
-    const Vec2 d{pb.x - pa.x, pb.y - pa.y};
-    const double len = std::hypot(d.x, d.y);
+    const Vec2 d = pb - pa;
+    const double len = d.norm();
     if (len < params.min_bridge_px) continue;
-    const Vec2 nrm{-d.y / len * side, d.x / len * side};
-    bool found_a = false, found_b = false;
-    double za = 0, zb = 0;
+    // A hole loop has negative signed area in the image (core/hole_loop.h):
+    // the hole lies on the right of each edge as the image shows it (u
+    // right, v down), so outward is the edge's left.
+    const Vec2 outward = Vec2(-d[1], d[0]) / len;
     // The boundary goes on from a away from the hole, and comes into b from it.
-    const double off_a = std::min(params.max_offset_px, outline_offset(mesh, mesh.next_halfedge_handle(h_in), a, nrm,
-                                                                       Vec2{-d.x, -d.y}, params, found_a, za,
-                                                                       Forward{mesh}, raw));
-    const double off_b = std::min(params.max_offset_px, outline_offset(mesh, mesh.prev_halfedge_handle(h_out), b, nrm,
-                                                                       d, params, found_b, zb, Backward{mesh}, raw));
-    if (!found_a || !found_b || std::max(off_a, off_b) < params.min_offset_px) continue;
+    const OutlineSide at_a = read_outline(mesh, mesh.next_halfedge_handle(h_in), true, a, outward, -d, params, raw);
+    const OutlineSide at_b = read_outline(mesh, mesh.prev_halfedge_handle(h_out), false, b, outward, d, params, raw);
+    const double off_a = std::min(params.max_offset_px, at_a.offset_px);
+    const double off_b = std::min(params.max_offset_px, at_b.offset_px);
+    if (!at_a.found || !at_b.found || std::max(off_a, off_b) < params.min_offset_px) continue;
     const int m = std::max(1, static_cast<int>(len / params.spacing_px) - 1);
     // The loop stays within core.limits.max_loop_vertices (the fill's limit).
     if (added + m > kMaxOutlineVerticesPerLoop || n + static_cast<std::size_t>(added + m) > vertices_.size()) continue;
     for (int j = 1; j <= m; ++j) {
       const double t = static_cast<double>(j) / (m + 1);
       const double off = off_a * (1 - t) + off_b * t;
-      const double u = pa.x + t * d.x + off * nrm.x, v = pa.y + t * d.y + off * nrm.y;
-      const double z = za * (1 - t) + zb * t;
+      const Vec2 q = pa + d * t + outward * off;
+      const double u = q[0], v = q[1];
+      const double z = at_a.depth_m * (1 - t) + at_b.depth_m * t;
       const auto vh = mesh.add_vertex(Mesh::Point((u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z));
       auto& data = mesh.data(vh);
       data.pixel = OpenMesh::Vec2f(static_cast<float>(u), static_cast<float>(v));
