@@ -265,7 +265,7 @@ $(BUILD)/tests/vm_guest_tests: $(call obj,$(VM_GUEST_SRC)) $(ALL_LIBS)
 # part of `make test` until they hold: `make quality` runs them and prints the
 # figures. The cases that meet every target do run in `make test`
 # (QUALITY_MET, ~20 s on 2 cores; the 200 random seeds render their capture frame only), so that they keep meeting them.
-QUALITY_MET_GEOMETRY := Scenarios/GeometryQuality.*/no_occlusion_*:Scenarios/GeometryQuality.*/arm_across_open:GeometryQualitySeeds.*
+QUALITY_MET_GEOMETRY := Scenarios/GeometryQuality.*/no_occlusion_*:Scenarios/GeometryQuality.*/arm_across_*:GeometryQualitySeeds.*
 QUALITY_MET_TEXTURE := Synth/SwayRegistration.*:Synth/TextureRecovery.*/arm_across:Synth/TextureRecovery.*/arm_across_sway:Synth/TextureRecovery.*/both_arms:Synth/TextureRecovery.*/side_step:Synth/TextureRecovery.*/side_step_sway
 QUALITY_MET := $(QUALITY_MET_GEOMETRY):$(QUALITY_MET_TEXTURE):TextureQuality.ComparesSourceRulesOnSynthScenarios
 $(BUILD)/tests/quality_tests: $(call obj,$(QUALITY_SRC) $(TEST_SUPPORT_SRC)) $(ALL_LIBS)

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/raw_depth.h"
+
 namespace boothscan::core {
 
 namespace {
@@ -12,24 +14,6 @@ using Vec2 = OpenMesh::Vec2d;  // pixels (u right, v down); | is the dot product
 Vec2 pixel_of(const Mesh& mesh, Mesh::VertexHandle v) {
   const auto p = mesh.data(v).pixel;
   return {p[0], p[1]};
-}
-
-// The deepest unfiltered depth within radius_px pixels of `p` that lies
-// within tol_m of z_ref (metres; 0 when none). A contour point lies between
-// the last body pixel and the first empty one, so its own pixel is often
-// empty; and the 5x5 median reads an outline 10-40 mm nearer than the sensor
-// did (it counts the empty pixels beyond as the smallest values), most where
-// a flank falls away from the camera.
-double deepest_raw_m(DepthView raw, Vec2 p, double z_ref, double tol_m, int radius_px) {
-  double best = 0;
-  const int x = static_cast<int>(std::lround(p[0])), y = static_cast<int>(std::lround(p[1]));
-  radius_px = std::min(radius_px, 3);
-  for (int yy = std::max(0, y - radius_px); yy <= std::min(raw.height - 1, y + radius_px); ++yy)
-    for (int xx = std::max(0, x - radius_px); xx <= std::min(raw.width - 1, x + radius_px); ++xx) {
-      const double d_m = raw.at(xx, yy) * 1e-3;
-      if (d_m > 0 && std::abs(d_m - z_ref) <= tol_m) best = std::max(best, d_m);
-    }
-  return best;
 }
 
 // The outline beyond one end of a bridge, as read for bending it.
@@ -56,7 +40,8 @@ OutlineSide read_outline(const Mesh& mesh, Mesh::HalfedgeHandle h, bool forward,
   const bool read_raw = params.raw_radius_px >= 0;
   OutlineSide side;
   side.depth_m = z_end;
-  if (read_raw) side.depth_m = std::max(side.depth_m, deepest_raw_m(raw, e, z_end, tol_m, params.raw_radius_px));
+  if (read_raw)
+    side.depth_m = std::max(side.depth_m, deepest_raw_depth_m(raw, e[0], e[1], z_end, tol_m, params.raw_radius_px));
   for (int i = 0; i < params.context_vertices && h.is_valid(); ++i) {
     const auto v = forward ? mesh.to_vertex_handle(h) : mesh.from_vertex_handle(h);
     const double z = mesh.point(v)[2];
@@ -66,7 +51,8 @@ OutlineSide read_outline(const Mesh& mesh, Mesh::HalfedgeHandle h, bool forward,
       side.found = true;
       side.offset_px = std::max(side.offset_px, (p - e) | outward);
       side.depth_m = std::max(side.depth_m, z);
-      if (read_raw) side.depth_m = std::max(side.depth_m, deepest_raw_m(raw, p, z, tol_m, params.raw_radius_px));
+      if (read_raw)
+        side.depth_m = std::max(side.depth_m, deepest_raw_depth_m(raw, p[0], p[1], z, tol_m, params.raw_radius_px));
     }
     h = forward ? mesh.next_halfedge_handle(h) : mesh.prev_halfedge_handle(h);
   }

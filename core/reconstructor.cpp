@@ -425,6 +425,8 @@ void Reconstructor::Impl::fill_holes(const Intrinsics& k, DepthView raw) {
       bent_stats = {};
       filled = filler.fill(mesh, trimmed.vertices, hole_id, k, params.fill, trimmed.bridge_after);
     }
+    // The rim's depth after the fill, not before (core/rim_depth.h).
+    if (filled) stats.rim_vertices_deepened += deepen_rim(mesh, trimmed.vertices, raw, k, params.rim_depth);
     stats.outline_vertices_added += bent_stats.vertices_added;
     // Each outcome is counted (and so reported in scan.json).
     if (filled) {

@@ -32,6 +32,7 @@
 #include "core/obj_writer.h"
 #include "core/preview.h"
 #include "core/repair.h"
+#include "core/rim_depth.h"
 #include "core/segment.h"
 #include "core/silhouette.h"
 #include "core/smooth.h"
@@ -52,6 +53,7 @@ struct ReconstructParams {
   LoopTrimParams loop_trim;  // loop vertices on the occluder left out of the fill (loop_trim.h)
   LoopOutlineParams loop_outline;  // bridges across the outline bent to follow it (loop_outline.h)
   HoleFillParams fill;  // Liepa with refinement and checked fairing (hole_fill.h)
+  RimDepthParams rim_depth;  // a filled hole's silhouette rim given its unfiltered depth (rim_depth.h)
   ColumnPriorParams column_prior;  // filled depth from the seen surface above and below (column_prior.h)
   RepairParams repair;
   SmoothParams smooth;
@@ -140,6 +142,7 @@ struct ReconstructStats {
   int holes_too_long = 0;     // loops over core.limits.max_loop_vertices, left open (reported)
   int loop_vertices_left_out = 0;  // hole-loop vertices on the occluder the fill went past (LoopTrimParams)
   int outline_vertices_added = 0;  // loop vertices added where a bridge crosses the outline (LoopOutlineParams)
+  int rim_vertices_deepened = 0;  // filled holes' silhouette vertices moved to their unfiltered depth (RimDepthParams)
   int filled_vertices_from_columns = 0;  // filled vertices given the depth above and below them (ColumnPriorParams)
   int occluders = 0;
   int repair_triangles = 0;

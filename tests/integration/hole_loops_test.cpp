@@ -75,5 +75,21 @@ TEST(HoleLoops, TheHoleReachesTheFlankBehindAForearmThatCrossesIt) {
   EXPECT_GT(two.stats.outline_vertices_added, 0);
 }
 
+// The 5x5 median reads the rims around a hole (the flank's outline, the rim
+// of the pixels lost along the forearm's edge) 10-40 mm too near, and the
+// fill's faces from them started in front of the surface that turns away
+// behind the arm (arm-across seeds 10, 16, 17: 91.0, 90.7, 91.1 %; both-arms
+// seed 10: 91.4 %). After the fill the rim's silhouette vertices now take
+// the unfiltered depth around them (core/rim_depth): 95.3, 94.2, 94.7 and
+// 94.7 %.
+TEST(HoleLoops, TheRimAroundAFilledHoleTakesTheDepthTheSensorSaw) {
+  for (const std::uint64_t seed : {10, 16, 17}) {
+    const test::GeometryRun r = expect_filled(synth::ScenarioId::ArmAcross, seed, 0.935);
+    EXPECT_GT(r.stats.rim_vertices_deepened, 0) << "seed " << seed;
+  }
+  const test::GeometryRun r = expect_filled(synth::ScenarioId::BothArms, 10, 0.935);
+  EXPECT_GT(r.stats.rim_vertices_deepened, 0);
+}
+
 }  // namespace
 }  // namespace boothscan::core
