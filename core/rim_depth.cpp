@@ -18,7 +18,7 @@ int deepen_rim(Mesh& mesh, std::span<const Mesh::VertexHandle> loop, DepthView r
     if (!(z > 0)) continue;
     // The vertex's own pixel, not its contour point: lifting put a
     // silhouette vertex on the pixel its depth came from.
-    const double u = k.fx * p[0] / z + k.cx, w = k.fy * p[1] / z + k.cy;
+    const auto [u, w] = k.nearest_pixel(p[0], p[1], z);
     const double deepest = deepest_raw_depth_m(raw, u, w, z, tol_m, params.radius_px);
     if (!(deepest > z)) continue;
     mesh.set_point(v, p * (deepest / z));
